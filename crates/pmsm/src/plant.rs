@@ -1,0 +1,195 @@
+//! The IPMSM plant in stator-flux dq state (spec motor-control §1.1–§1.4).
+//!
+//! State (ψ_d, ψ_q, Ω, θ_m). Voltages enter in the stationary frame and are rotated with the
+//! machine's own true angle θ_e = p θ_m inside every RK4 stage, so several machines can be fed
+//! from **one** voltage source (spec §2.3): each integrates its own dq model with its own angle and
+//! the inverter current is the sum of their αβ currents.
+
+use crate::frames::{AlphaBeta, Dq};
+use crate::math::{Real, wrap_2pi};
+use crate::params::{MechParams, MotorParams};
+use crate::rk4::OdeState;
+
+/// Plant state of one machine.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct MachineState {
+    /// Stator flux linkage in the rotor frame ψ_dq [Wb].
+    pub psi: Dq<f64>,
+    /// Mechanical speed Ω [rad/s].
+    pub speed_mech: f64,
+    /// Mechanical angle θ_m [rad] (unwrapped while integrating; wrap with [`MachineState::theta_elec`]).
+    pub theta_mech: f64,
+}
+
+impl OdeState for MachineState {
+    #[inline]
+    fn axpy(&self, k: f64, d: &Self) -> Self {
+        Self {
+            psi: Dq::new(self.psi.d + k * d.psi.d, self.psi.q + k * d.psi.q),
+            speed_mech: self.speed_mech + k * d.speed_mech,
+            theta_mech: self.theta_mech + k * d.theta_mech,
+        }
+    }
+}
+
+impl OdeState for Dq<f64> {
+    #[inline]
+    fn axpy(&self, k: f64, d: &Self) -> Self {
+        Dq::new(self.d + k * d.d, self.q + k * d.q)
+    }
+}
+
+/// One IPMSM with its shaft: parameters plus the reciprocals used in the hot path.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Machine {
+    /// Electrical parameters.
+    pub motor: MotorParams,
+    /// Shaft parameters.
+    pub mech: MechParams,
+    inv_ld: f64,
+    inv_lq: f64,
+    inv_j: f64,
+    torque_k: f64,
+}
+
+impl Machine {
+    /// Builds a machine from validated parameters.
+    pub fn new(motor: MotorParams, mech: MechParams) -> Result<Self, crate::ParamError> {
+        motor.validate()?;
+        mech.validate()?;
+        Ok(Self {
+            motor,
+            mech,
+            inv_ld: 1.0 / motor.ld_h,
+            inv_lq: 1.0 / motor.lq_h,
+            inv_j: 1.0 / mech.inertia_kgm2,
+            torque_k: 1.5 * motor.p(),
+        })
+    }
+
+    /// Initial state of spec §1.4: ψ_d = Φ_f, ψ_q = 0 (zero current), given speed and angle.
+    pub fn initial_state(&self, speed_mech: f64, theta_mech: f64) -> MachineState {
+        MachineState { psi: Dq::new(self.motor.flux_pm_wb, 0.0), speed_mech, theta_mech }
+    }
+
+    /// Currents from flux: i_d = (ψ_d − Φ_f)/L_d, i_q = ψ_q/L_q [A] (spec §1.1).
+    #[inline]
+    pub fn current_dq(&self, psi: Dq<f64>) -> Dq<f64> {
+        Dq::new((psi.d - self.motor.flux_pm_wb) * self.inv_ld, psi.q * self.inv_lq)
+    }
+
+    /// Flux from currents: ψ_d = L_d i_d + Φ_f, ψ_q = L_q i_q [Wb].
+    #[inline]
+    pub fn flux_dq(&self, i: Dq<f64>) -> Dq<f64> {
+        Dq::new(self.motor.ld_h * i.d + self.motor.flux_pm_wb, self.motor.lq_h * i.q)
+    }
+
+    /// Electromagnetic torque T_e = (3/2) p (ψ_d i_q − ψ_q i_d) [N·m] (Eq. 2).
+    #[inline]
+    pub fn torque(&self, psi: Dq<f64>) -> f64 {
+        let i = self.current_dq(psi);
+        self.torque_k * (psi.d * i.q - psi.q * i.d)
+    }
+
+    /// dψ_dq/dt = v_dq − R_s i_dq + ω_e (ψ_q, −ψ_d) [V] (spec §1.1).
+    #[inline]
+    pub fn flux_derivative(&self, psi: Dq<f64>, v: Dq<f64>, speed_elec: f64) -> Dq<f64> {
+        let i = self.current_dq(psi);
+        let rs = self.motor.rs_ohm;
+        Dq::new(v.d - rs * i.d + speed_elec * psi.q, v.q - rs * i.q - speed_elec * psi.d)
+    }
+
+    /// dΩ/dt = (T_e − T_L − f Ω)/J [rad/s²] (spec §1.3, Eq. 3).
+    #[inline]
+    pub fn acceleration(&self, torque: f64, load_torque: f64, speed_mech: f64) -> f64 {
+        (torque - load_torque - self.mech.friction_nms * speed_mech) * self.inv_j
+    }
+
+    /// Full state derivative for stationary-frame voltage `v_ab` and load torque `load_torque` [N·m]
+    /// (positive brakes forward rotation). The stage's own θ_m gives θ_e (spec §1.4).
+    #[inline]
+    pub fn derivative(&self, x: &MachineState, v_ab: AlphaBeta<f64>, load_torque: f64) -> MachineState {
+        let p = self.motor.p();
+        let (s, c) = Real::sin_cos(p * x.theta_mech);
+        let v = v_ab.to_dq(s, c);
+        let d_psi = self.flux_derivative(x.psi, v, p * x.speed_mech);
+        let te = self.torque(x.psi);
+        MachineState {
+            psi: d_psi,
+            speed_mech: self.acceleration(te, load_torque, x.speed_mech),
+            theta_mech: x.speed_mech,
+        }
+    }
+
+    /// Outputs of a state: everything a controller or logger samples.
+    #[inline]
+    pub fn outputs(&self, x: &MachineState) -> MachineOutputs {
+        let p = self.motor.p();
+        let theta_elec = wrap_2pi(p * x.theta_mech);
+        let (s, c) = Real::sin_cos(theta_elec);
+        let i_dq = self.current_dq(x.psi);
+        MachineOutputs {
+            i_dq,
+            i_ab: i_dq.to_alpha_beta(s, c),
+            psi_ab: x.psi.to_alpha_beta(s, c),
+            torque: self.torque(x.psi),
+            theta_elec,
+            speed_mech: x.speed_mech,
+        }
+    }
+}
+
+/// Sampled outputs of one machine.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct MachineOutputs {
+    /// Rotor-frame current [A].
+    pub i_dq: Dq<f64>,
+    /// Stationary-frame current [A].
+    pub i_ab: AlphaBeta<f64>,
+    /// Stationary-frame stator flux [Wb].
+    pub psi_ab: AlphaBeta<f64>,
+    /// Electromagnetic torque [N·m].
+    pub torque: f64,
+    /// Electrical angle θ_e ∈ [0, 2π) [rad].
+    pub theta_elec: f64,
+    /// Mechanical speed [rad/s].
+    pub speed_mech: f64,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rk4::rk4_step;
+
+    fn m() -> Machine {
+        Machine::new(MotorParams::default(), MechParams::default()).unwrap()
+    }
+
+    #[test]
+    fn torque_forms_agree() {
+        let m = m();
+        let i = Dq::new(-10.0, 40.0);
+        let psi = m.flux_dq(i);
+        let p = &m.motor;
+        let te2 = 1.5 * p.p() * (p.flux_pm_wb * i.q + (p.ld_h - p.lq_h) * i.d * i.q);
+        assert!((m.torque(psi) - te2).abs() < 1e-12);
+        // αβ form: (3/2) p (ψ_α i_β − ψ_β i_α).
+        let x = MachineState { psi, speed_mech: 0.0, theta_mech: 0.7 };
+        let o = m.outputs(&x);
+        assert!((1.5 * p.p() * o.psi_ab.cross(o.i_ab) - te2).abs() < 1e-9);
+    }
+
+    #[test]
+    fn locked_rotor_dc_step_settles_to_ohms_law() {
+        // Ω = 0 held (huge J): i_d → v/R with time constant L_d/R.
+        let m = Machine::new(MotorParams::default(), MechParams { inertia_kgm2: 1e12, friction_nms: 0.0 })
+            .unwrap();
+        let mut x = m.initial_state(0.0, 0.0);
+        let h = 5e-6;
+        for k in 0..8000 {
+            x = rk4_step(&x, k as f64 * h, h, |_, s| m.derivative(s, AlphaBeta::new(9.0, 0.0), 0.0));
+        }
+        let i = m.current_dq(x.psi);
+        assert!((i.d - 20.0).abs() < 1e-6, "{i:?}");
+    }
+}
