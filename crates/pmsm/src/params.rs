@@ -128,12 +128,12 @@ mod tests {
     fn presets_validate_and_bad_values_name_the_field() {
         MotorParams::table1_reproduce().validate().unwrap();
         MotorParams::table1_stated().validate().unwrap();
-        let mut p = MotorParams::default();
+        let mut p = MotorParams::table1_reproduce();
         p.ld_h = -1e-3;
         assert_eq!(p.validate().unwrap_err().field, "motor.ld_h");
         p.ld_h = f64::NAN;
         assert_eq!(p.validate().unwrap_err().field, "motor.ld_h");
-        let mut p = MotorParams::default();
+        let mut p = MotorParams::table1_reproduce();
         p.pole_pairs = 0;
         assert_eq!(p.validate().unwrap_err().field, "motor.pole_pairs");
         assert_eq!(MotorParams::preset("table1_stated").unwrap().i_max_a, 100.0);

@@ -1,0 +1,184 @@
+//! One DTC drive controller: estimator → (speed loop) → MTPA → switching selector
+//! (spec motor-control §3.7 order of operations).
+
+use crate::flux_estimator::{ControllerModel, FluxEstimate, FluxEstimator, FluxEstimatorKind};
+use crate::hysteresis::{FluxComparator, TorqueComparator};
+use crate::mtpa::Mtpa;
+use crate::sector::sector;
+use crate::speed_controller::{SlidingModeController, SmcOutput, SmcParams};
+use crate::switching_table::{self, ZeroVectorMode};
+use pmsm::frames::AlphaBeta;
+use pmsm::inverter::SwitchState;
+use pmsm::math::Real;
+
+/// Chooses the next switch state from the torque and flux errors and the flux angle.
+/// Implemented by the hysteresis + table of spec §3.3–3.5 and by the neural selector (§7).
+pub trait SwitchSelector<T: Real> {
+    /// S(k) from e_T = T* − T̂ [N·m], e_ψ = ψ* − |ψ̂| [Wb], θ_s [rad] and the previous state.
+    fn select(&mut self, e_t: T, e_psi: T, theta_s: T, prev: SwitchState) -> SwitchState;
+}
+
+/// Conventional DTC selector: flux and torque hysteresis, sector, Takahashi table.
+#[derive(Clone, Copy, Debug)]
+pub struct HysteresisTable<T> {
+    /// Flux comparator.
+    pub flux: FluxComparator<T>,
+    /// Torque comparator.
+    pub torque: TorqueComparator<T>,
+    /// Zero-vector mode.
+    pub zero: ZeroVectorMode,
+}
+
+impl<T: Real> HysteresisTable<T> {
+    /// New selector with half-bands h_ψ [Wb] and h_T [N·m].
+    pub fn new(flux_band: T, torque_band: T, zero: ZeroVectorMode) -> Self {
+        Self { flux: FluxComparator::new(flux_band), torque: TorqueComparator::new(torque_band), zero }
+    }
+}
+
+impl<T: Real> SwitchSelector<T> for HysteresisTable<T> {
+    #[inline]
+    fn select(&mut self, e_t: T, e_psi: T, theta_s: T, prev: SwitchState) -> SwitchState {
+        let c_psi = self.flux.update(e_psi);
+        let c_t = self.torque.update(e_t);
+        switching_table::select(c_psi, c_t, sector(theta_s), prev, self.zero)
+    }
+}
+
+/// Everything the drive controller needs besides the selector.
+#[derive(Clone, Copy, Debug)]
+pub struct DriveSettings<T> {
+    /// Controller's machine model.
+    pub model: ControllerModel<T>,
+    /// Current limit for T_max [A].
+    pub i_max: T,
+    /// Control period T_s [s].
+    pub ts: f64,
+    /// Speed loop runs every `speed_divider` control periods (N_ω).
+    pub speed_divider: u32,
+    /// Flux estimator variant.
+    pub flux_estimator: FluxEstimatorKind,
+    /// Speed controller tuning.
+    pub smc: SmcParams,
+    /// Optional voltage cap ψ* ≤ k_v V_dc/(√3 |ω̂_e|) with k_v = 0.95 (spec §4.2); V_dc [V] if on.
+    pub flux_cap_v_dc: Option<T>,
+    /// Initial electrical angle θ_e0 [rad] (known).
+    pub theta_elec0: T,
+}
+
+/// Inputs sampled at control instant k.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct DriveInputs<T> {
+    /// Measured stator current i_αβ(k) [A].
+    pub i_ab: AlphaBeta<T>,
+    /// Voltage applied over [k−1, k] [V] (from the switch state and V_dc).
+    pub v_prev: AlphaBeta<T>,
+    /// Rotor angle for the `Hybrid` estimator [rad] (encoder or observer).
+    pub theta_elec: T,
+    /// Speed for the speed loop [rad/s] (encoder or observer).
+    pub speed_mech: T,
+    /// Speed reference Ω* [rad/s].
+    pub speed_ref: T,
+    /// Ω̇* [rad/s²].
+    pub accel_ref: T,
+    /// Electrical speed for the optional flux cap [rad/s].
+    pub speed_elec: T,
+}
+
+/// What the controller decided, with its internals for logging.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct DriveOutput<T> {
+    /// S(k).
+    pub switch: SwitchState,
+    /// T* [N·m].
+    pub torque_ref: T,
+    /// ψ* [Wb].
+    pub flux_ref: T,
+    /// Estimator output.
+    pub estimate: FluxEstimate<T>,
+    /// Last speed-loop output.
+    pub smc: SmcOutput<T>,
+}
+
+/// DTC drive controller generic over scalar and selector.
+#[derive(Clone, Copy, Debug)]
+pub struct DriveController<T, S> {
+    estimator: FluxEstimator<T>,
+    mtpa: Mtpa<T>,
+    smc: SlidingModeController<T>,
+    selector: S,
+    speed_divider: u32,
+    tick: u64,
+    last_smc: SmcOutput<T>,
+    flux_cap: Option<T>,
+    prev: SwitchState,
+}
+
+impl<T: Real, S: SwitchSelector<T>> DriveController<T, S> {
+    /// Builds the controller; cannot fail (settings are validated by the config layer).
+    pub fn new(settings: &DriveSettings<T>, selector: S) -> Self {
+        let mtpa = Mtpa::new(settings.model, settings.i_max);
+        let ts = T::from_f64(settings.ts);
+        let t_omega = settings.ts * settings.speed_divider as f64;
+        Self {
+            estimator: FluxEstimator::new(settings.flux_estimator, settings.model, ts, settings.theta_elec0),
+            smc: SlidingModeController::new(&settings.smc, t_omega, mtpa.t_max()),
+            mtpa,
+            selector,
+            speed_divider: settings.speed_divider.max(1),
+            tick: 0,
+            last_smc: SmcOutput::default(),
+            flux_cap: settings.flux_cap_v_dc.map(|v| T::from_f64(0.95 / 1.732_050_807_568_877_2) * v),
+            prev: SwitchState::V0,
+        }
+    }
+
+    /// The MTPA solver (T_max etc.).
+    pub fn mtpa(&self) -> &Mtpa<T> {
+        &self.mtpa
+    }
+
+    /// The selector (e.g. to read comparator states).
+    pub fn selector(&self) -> &S {
+        &self.selector
+    }
+
+    /// Mutable selector.
+    pub fn selector_mut(&mut self) -> &mut S {
+        &mut self.selector
+    }
+
+    /// Flux estimator.
+    pub fn estimator(&self) -> &FluxEstimator<T> {
+        &self.estimator
+    }
+
+    /// Steps 2, 4, 5, 6 of spec §3.7 (the observer, step 3, is run by the caller and its angle and
+    /// speed are passed in `inp`). Returns S(k).
+    #[inline]
+    pub fn update(&mut self, inp: &DriveInputs<T>) -> DriveOutput<T> {
+        let est = self.estimator.update(inp.i_ab, inp.v_prev, inp.theta_elec);
+        self.update_with_estimate(inp, est)
+    }
+
+    /// As [`Self::update`] but with an externally computed flux/torque estimate (used when one
+    /// estimator per machine is kept and the master changes, spec §2.3).
+    #[inline]
+    pub fn update_with_estimate(&mut self, inp: &DriveInputs<T>, est: FluxEstimate<T>) -> DriveOutput<T> {
+        if self.tick.is_multiple_of(self.speed_divider as u64) {
+            self.last_smc = self.smc.update(inp.speed_ref, inp.accel_ref, inp.speed_mech);
+        }
+        self.tick += 1;
+        let t_ref = self.last_smc.torque_ref;
+        let mut psi_ref = self.mtpa.flux_ref(t_ref);
+        if let Some(k) = self.flux_cap {
+            let w = inp.speed_elec.abs();
+            if w > T::ZERO {
+                psi_ref = psi_ref.min(k / w);
+            }
+        }
+        let s = self.selector.select(t_ref - est.torque, psi_ref - est.magnitude, est.angle, self.prev);
+        self.prev = s;
+        DriveOutput { switch: s, torque_ref: t_ref, flux_ref: psi_ref, estimate: est, smc: self.last_smc }
+    }
+}
