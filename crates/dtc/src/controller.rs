@@ -112,6 +112,8 @@ pub struct DriveController<T, S> {
     last_smc: SmcOutput<T>,
     flux_cap: Option<T>,
     prev: SwitchState,
+    /// MTPA result cache: T* only changes on speed-loop ticks, so ψ* is solved once per tick.
+    mtpa_cache: (T, T),
 }
 
 impl<T: Real, S: SwitchSelector<T>> DriveController<T, S> {
@@ -123,13 +125,14 @@ impl<T: Real, S: SwitchSelector<T>> DriveController<T, S> {
         Self {
             estimator: FluxEstimator::new(settings.flux_estimator, settings.model, ts, settings.theta_elec0),
             smc: SlidingModeController::new(&settings.smc, t_omega, mtpa.t_max()),
-            mtpa,
             selector,
             speed_divider: settings.speed_divider.max(1),
             tick: 0,
             last_smc: SmcOutput::default(),
             flux_cap: settings.flux_cap_v_dc.map(|v| T::from_f64(0.95 / 1.732_050_807_568_877_2) * v),
             prev: SwitchState::V0,
+            mtpa_cache: (T::ZERO, mtpa.flux_ref(T::ZERO)),
+            mtpa,
         }
     }
 
@@ -170,7 +173,10 @@ impl<T: Real, S: SwitchSelector<T>> DriveController<T, S> {
         }
         self.tick += 1;
         let t_ref = self.last_smc.torque_ref;
-        let mut psi_ref = self.mtpa.flux_ref(t_ref);
+        if t_ref != self.mtpa_cache.0 {
+            self.mtpa_cache = (t_ref, self.mtpa.flux_ref(t_ref));
+        }
+        let mut psi_ref = self.mtpa_cache.1;
         if let Some(k) = self.flux_cap {
             let w = inp.speed_elec.abs();
             if w > T::ZERO {

@@ -1,0 +1,364 @@
+//! Scenario configuration: plain serde structs with documented defaults, read from TOML.
+//!
+//! Any field left out keeps its default; `[motor] preset = "table1_stated"` starts the motor
+//! section from a named preset. Field names are the spec symbols with a unit suffix.
+
+use crate::error::{EngineError, Result, config_err};
+use dtc::{FluxEstimatorKind, SmcParams, SpeedProfile, ZeroVectorMode};
+use pmsm::{InverterParams, MechParams, MotorParams};
+use serde::{Deserialize, Serialize, de::DeserializeOwned};
+
+/// Which switching controller drives the inverter.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ControllerKind {
+    /// Conventional DTC: hysteresis comparators + switching table (spec §3).
+    #[default]
+    Dtc,
+}
+
+/// Where the speed loop (and the `Hybrid` estimator) gets speed and angle.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum SpeedSource {
+    /// Ideal encoder: true speed and angle.
+    #[default]
+    Encoder,
+}
+
+/// Multipliers applied to the motor parameters to form the controller's model (1 = exact).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ModelScale {
+    /// R̂_s / R_s. Default 1.
+    pub rs: f64,
+    /// L̂_d / L_d. Default 1.
+    pub ld: f64,
+    /// L̂_q / L_q. Default 1.
+    pub lq: f64,
+    /// Φ̂_f / Φ_f. Default 1.
+    pub flux_pm: f64,
+}
+
+impl Default for ModelScale {
+    fn default() -> Self {
+        Self { rs: 1.0, ld: 1.0, lq: 1.0, flux_pm: 1.0 }
+    }
+}
+
+/// Drive control settings (spec §3.3, §3.6, §6).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ControlConfig {
+    /// Switching controller. Default `dtc`.
+    pub controller: ControllerKind,
+    /// Speed/angle source. Default `encoder`.
+    pub speed_source: SpeedSource,
+    /// Control period T_s [s], 0 < T_s ≤ 1e-3. Default 20e-6.
+    pub control_period_s: f64,
+    /// RK4 sub-steps per control period N_sub. Default 4.
+    pub n_sub: u32,
+    /// Speed loop every N_ω control periods. Default 5.
+    pub speed_divider: u32,
+    /// Flux half-band h_ψ [Wb]. Default 0.002.
+    pub flux_band_wb: f64,
+    /// Torque half-band h_T [N·m]. Default 0.5.
+    pub torque_band_nm: f64,
+    /// Zero-vector mode. Default `min_switching`.
+    pub zero_vector: ZeroVectorMode,
+    /// Flux estimator. Default `{ kind = "pure" }`.
+    pub flux_estimator: FluxEstimatorKind,
+    /// Apply S(k) over [k+1, k+2] instead of [k, k+1] (spec §3.7). Default false.
+    pub delay_one_sample: bool,
+    /// Voltage cap on ψ* (spec §4.2). Default false.
+    pub flux_cap: bool,
+    /// Sliding-mode speed controller.
+    pub smc: SmcParams,
+    /// Controller-model errors (robustness studies).
+    pub model_scale: ModelScale,
+}
+
+impl Default for ControlConfig {
+    fn default() -> Self {
+        Self {
+            controller: ControllerKind::Dtc,
+            speed_source: SpeedSource::Encoder,
+            control_period_s: 20e-6,
+            n_sub: 4,
+            speed_divider: 5,
+            flux_band_wb: 0.002,
+            torque_band_nm: 0.5,
+            zero_vector: ZeroVectorMode::MinSwitching,
+            flux_estimator: FluxEstimatorKind::Pure,
+            delay_one_sample: false,
+            flux_cap: false,
+            smc: SmcParams::default(),
+            model_scale: ModelScale::default(),
+        }
+    }
+}
+
+/// Test 1 scenario (spec §8.1).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Test1Scenario {
+    /// Duration [s]. Default 1.0.
+    pub t_end_s: f64,
+    /// Speed target Ω* (mechanical) [rad/s]. Default 400.
+    pub speed_ref_rad_s: f64,
+    /// Reference profile. Default ramp at 2000 rad/s².
+    pub profile: SpeedProfile,
+    /// Load torque before the step [N·m]. Default 15.
+    pub load_initial_nm: f64,
+    /// Load torque after the step [N·m]. Default 20.
+    pub load_final_nm: f64,
+    /// Load step time [s], rounded to the control grid. Default 0.4.
+    pub load_step_s: f64,
+    /// Pre-step metric window [t0, t1) [s]. Default [0.30, 0.40).
+    pub window_pre_s: [f64; 2],
+    /// Post-step metric window [t0, t1) [s]. Default [0.80, 1.00).
+    pub window_post_s: [f64; 2],
+    /// Initial mechanical angle θ_m0 [rad] (known to the controller). Default 0.
+    pub theta_mech0_rad: f64,
+}
+
+impl Default for Test1Scenario {
+    fn default() -> Self {
+        Self {
+            t_end_s: 1.0,
+            speed_ref_rad_s: 400.0,
+            profile: SpeedProfile::default(),
+            load_initial_nm: 15.0,
+            load_final_nm: 20.0,
+            load_step_s: 0.4,
+            window_pre_s: [0.30, 0.40],
+            window_post_s: [0.80, 1.00],
+            theta_mech0_rad: 0.0,
+        }
+    }
+}
+
+/// Output settings.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct OutputConfig {
+    /// Keep every N-th control-period sample in `trace.csv`/`trace.mcap`/Python (the digest always
+    /// covers every sample). Default 10 (200 µs at 20 µs).
+    pub decimation: u64,
+}
+
+impl Default for OutputConfig {
+    fn default() -> Self {
+        Self { decimation: 10 }
+    }
+}
+
+/// Complete Test 1 configuration. Every section is optional in TOML.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct Test1Config {
+    /// Motor (Table 1, `table1_reproduce`).
+    pub motor: MotorParams,
+    /// Shaft (J = 0.02 kg·m², f = 0.005 N·m·s/rad).
+    pub mechanics: MechParams,
+    /// DC link (400 V).
+    pub inverter: InverterParams,
+    /// Control.
+    pub control: ControlConfig,
+    /// Scenario timeline.
+    pub scenario: Test1Scenario,
+    /// Output decimation.
+    pub output: OutputConfig,
+}
+
+/// Checks a value is finite and > 0.
+pub(crate) fn positive(field: &str, v: f64) -> Result<()> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(config_err(field, format!("must be a finite number > 0 (got {v})")))
+    }
+}
+
+/// Checks a value is finite.
+pub(crate) fn finite(field: &str, v: f64) -> Result<()> {
+    if v.is_finite() { Ok(()) } else { Err(config_err(field, format!("must be finite (got {v})"))) }
+}
+
+impl ControlConfig {
+    /// Validates ranges, naming the field.
+    pub fn validate(&self) -> Result<()> {
+        let ts = self.control_period_s;
+        positive("control.control_period_s", ts)?;
+        if ts > 1e-3 {
+            return Err(config_err("control.control_period_s", format!("must be <= 1e-3 s (got {ts})")));
+        }
+        if !(1..=1000).contains(&self.n_sub) {
+            return Err(config_err("control.n_sub", format!("must be in 1..=1000 (got {})", self.n_sub)));
+        }
+        if !(1..=10_000).contains(&self.speed_divider) {
+            return Err(config_err("control.speed_divider", "must be in 1..=10000"));
+        }
+        positive("control.flux_band_wb", self.flux_band_wb)?;
+        positive("control.torque_band_nm", self.torque_band_nm)?;
+        if let FluxEstimatorKind::Hybrid { corner_rad_s } = self.flux_estimator {
+            positive("control.flux_estimator.corner_rad_s", corner_rad_s)?;
+        }
+        self.smc.validate()?;
+        let m = &self.model_scale;
+        positive("control.model_scale.rs", m.rs)?;
+        positive("control.model_scale.ld", m.ld)?;
+        positive("control.model_scale.lq", m.lq)?;
+        positive("control.model_scale.flux_pm", m.flux_pm)?;
+        Ok(())
+    }
+}
+
+impl Test1Config {
+    /// Validates every section.
+    pub fn validate(&self) -> Result<()> {
+        self.motor.validate()?;
+        self.mechanics.validate()?;
+        self.inverter.validate()?;
+        self.control.validate()?;
+        let s = &self.scenario;
+        positive("scenario.t_end_s", s.t_end_s)?;
+        if s.t_end_s > 1000.0 {
+            return Err(config_err("scenario.t_end_s", "must be <= 1000 s"));
+        }
+        finite("scenario.speed_ref_rad_s", s.speed_ref_rad_s)?;
+        if s.speed_ref_rad_s == 0.0 {
+            return Err(config_err("scenario.speed_ref_rad_s", "must be non-zero"));
+        }
+        s.profile.validate()?;
+        finite("scenario.load_initial_nm", s.load_initial_nm)?;
+        finite("scenario.load_final_nm", s.load_final_nm)?;
+        finite("scenario.load_step_s", s.load_step_s)?;
+        finite("scenario.theta_mech0_rad", s.theta_mech0_rad)?;
+        for (name, w) in
+            [("scenario.window_pre_s", s.window_pre_s), ("scenario.window_post_s", s.window_post_s)]
+        {
+            finite(name, w[0])?;
+            finite(name, w[1])?;
+            if !(w[0] >= 0.0 && w[1] > w[0] && w[1] <= s.t_end_s + 1e-12) {
+                return Err(config_err(name, format!("must satisfy 0 <= t0 < t1 <= t_end_s (got {w:?})")));
+            }
+        }
+        if self.output.decimation == 0 {
+            return Err(config_err("output.decimation", "must be >= 1"));
+        }
+        Ok(())
+    }
+}
+
+/// Parses a TOML document over the defaults of `C`, applying `[motor] preset = …` first and the
+/// dotted `overrides` last, then validates with `validate`.
+pub fn load_toml<C: Serialize + DeserializeOwned + Default>(
+    text: &str,
+    overrides: &[(String, toml::Value)],
+) -> Result<C> {
+    let mut table: toml::Table =
+        text.parse().map_err(|e: toml::de::Error| EngineError::Parse(e.to_string()))?;
+    for (k, v) in overrides {
+        set_dotted(&mut table, k, v.clone())?;
+    }
+    apply_motor_preset(&mut table)?;
+    let c: C = table.try_into().map_err(|e: toml::de::Error| EngineError::Parse(e.to_string()))?;
+    Ok(c)
+}
+
+/// Replaces `motor.preset` (and `vehicle… motor.preset` in nested sections) by the preset's fields,
+/// under any explicitly given fields.
+fn apply_motor_preset(table: &mut toml::Table) -> Result<()> {
+    if let Some(toml::Value::Table(motor)) = table.get_mut("motor")
+        && let Some(p) = motor.remove("preset")
+    {
+        let name = p.as_str().ok_or_else(|| config_err("motor.preset", "must be a string"))?;
+        let preset = MotorParams::preset(name).ok_or_else(|| {
+            config_err("motor.preset", format!("unknown preset `{name}` (table1_reproduce, table1_stated)"))
+        })?;
+        let toml::Value::Table(mut base) = toml::Value::try_from(preset).expect("serialisable") else {
+            unreachable!()
+        };
+        for (k, v) in motor.iter() {
+            base.insert(k.clone(), v.clone());
+        }
+        *motor = base;
+    }
+    Ok(())
+}
+
+/// Sets `a.b.c = v` in a TOML table, creating intermediate tables.
+pub fn set_dotted(table: &mut toml::Table, key: &str, v: toml::Value) -> Result<()> {
+    let mut parts: Vec<&str> = key.split('.').collect();
+    let last = parts.pop().filter(|s| !s.is_empty()).ok_or_else(|| config_err(key, "empty key"))?;
+    let mut cur = table;
+    for p in parts {
+        let entry = cur.entry(p.to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        cur = match entry {
+            toml::Value::Table(t) => t,
+            _ => return Err(config_err(key, format!("`{p}` is not a section"))),
+        };
+    }
+    cur.insert(last.to_string(), v);
+    Ok(())
+}
+
+/// Parses `KEY=VALUE` (VALUE in TOML syntax; bare words become strings).
+pub fn parse_override(s: &str) -> Result<(String, toml::Value)> {
+    let (k, v) = s.split_once('=').ok_or_else(|| config_err(s, "override must be KEY=VALUE"))?;
+    let v = v.trim();
+    let value = match format!("v = {v}").parse::<toml::Table>() {
+        Ok(mut t) => t.remove("v").expect("key v"),
+        Err(_) => toml::Value::String(v.to_string()),
+    };
+    Ok((k.trim().to_string(), value))
+}
+
+/// Serialises a config to TOML (for `--print-config`).
+pub fn to_toml<C: Serialize>(c: &C) -> String {
+    toml::to_string(c).expect("configs serialise")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_round_trip_through_toml() {
+        let c = Test1Config::default();
+        let s = to_toml(&c);
+        let back: Test1Config = load_toml(&s, &[]).unwrap();
+        assert_eq!(back, c);
+        c.validate().unwrap();
+    }
+
+    #[test]
+    fn preset_and_overrides() {
+        let c: Test1Config = load_toml("[motor]\npreset = \"table1_stated\"\nrs_ohm = 0.5\n", &[]).unwrap();
+        assert_eq!(c.motor.i_max_a, 100.0);
+        assert_eq!(c.motor.rs_ohm, 0.5);
+        let o = parse_override("control.torque_band_nm=0.25").unwrap();
+        let c: Test1Config = load_toml("", &[o]).unwrap();
+        assert_eq!(c.control.torque_band_nm, 0.25);
+        let o = parse_override("control.zero_vector=classic").unwrap();
+        let c: Test1Config = load_toml("", &[o]).unwrap();
+        assert_eq!(c.control.zero_vector, ZeroVectorMode::Classic);
+    }
+
+    #[test]
+    fn errors_name_the_field() {
+        let e = load_toml::<Test1Config>("[motor]\nbogus = 1\n", &[]).unwrap_err().to_string();
+        assert!(e.contains("bogus"), "{e}");
+        let c: Test1Config = load_toml("[motor]\nld_h = -1.0\n", &[]).unwrap();
+        assert!(c.validate().unwrap_err().to_string().contains("motor.ld_h"));
+        let c: Test1Config = load_toml("[motor]\nrs_ohm = nan\n", &[]).unwrap();
+        assert!(c.validate().unwrap_err().to_string().contains("motor.rs_ohm"));
+        let c: Test1Config = load_toml("[control]\ncontrol_period_s = 2e-3\n", &[]).unwrap();
+        assert!(c.validate().unwrap_err().to_string().contains("control.control_period_s"));
+        let c: Test1Config = load_toml("[inverter]\nv_dc_v = 0\n", &[]).unwrap_or_default();
+        let _ = c; // integer 0 is a type error for f64 in TOML: reported by the parser instead
+        let e = load_toml::<Test1Config>("[inverter]\nv_dc_v = 0\n", &[]).map(|c| c.validate());
+        assert!(matches!(e, Err(_) | Ok(Err(_))));
+    }
+}

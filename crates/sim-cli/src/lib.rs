@@ -1,0 +1,17 @@
+//! # evtraction — the simulation engine
+//!
+//! Composes the physics (`pmsm`) and controller (`dtc`) crates into scenarios, steps them with
+//! integer time, computes the metrics of spec motor-control §8.2 and writes `metrics.json`,
+//! `trace.csv` and `trace.mcap`. The `sim-cli` binary and the Python package are thin shells over
+//! this library: they hold no physics.
+#![warn(missing_docs)]
+
+pub mod config;
+pub mod error;
+pub mod metrics;
+pub mod open_loop;
+pub mod output;
+pub mod test1;
+pub mod trace;
+
+pub use error::{EngineError, Result};

@@ -1,0 +1,268 @@
+//! Test-1 metrics of spec motor-control §8.2, accumulated online on the plant sub-step grid.
+
+use pmsm::math::Real;
+use serde::Serialize;
+
+/// Running mean / population variance / min / max (Welford; fixed order ⇒ deterministic).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Stats {
+    n: u64,
+    mean: f64,
+    m2: f64,
+    min: f64,
+    max: f64,
+}
+
+impl Stats {
+    /// Adds a sample.
+    #[inline]
+    pub fn push(&mut self, x: f64) {
+        if self.n == 0 {
+            self.min = x;
+            self.max = x;
+        } else {
+            self.min = self.min.min(x);
+            self.max = self.max.max(x);
+        }
+        self.n += 1;
+        let d = x - self.mean;
+        self.mean += d / self.n as f64;
+        self.m2 += d * (x - self.mean);
+    }
+    /// Mean (0 if empty).
+    pub fn mean(&self) -> f64 {
+        self.mean
+    }
+    /// Population standard deviation.
+    pub fn std(&self) -> f64 {
+        if self.n == 0 { 0.0 } else { Real::sqrt(self.m2 / self.n as f64) }
+    }
+    /// max − min.
+    pub fn pp(&self) -> f64 {
+        self.max - self.min
+    }
+    /// Minimum.
+    pub fn min(&self) -> f64 {
+        self.min
+    }
+    /// Maximum.
+    pub fn max(&self) -> f64 {
+        self.max
+    }
+    /// Sample count.
+    pub fn count(&self) -> u64 {
+        self.n
+    }
+}
+
+/// Accumulators of one steady-state window.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct WindowAcc {
+    /// Window start [s].
+    pub t0: f64,
+    /// Window end [s] (exclusive).
+    pub t1: f64,
+    /// Speed Ω [rad/s].
+    pub speed: Stats,
+    /// Ω* − Ω [rad/s].
+    pub speed_err: Stats,
+    /// True T_e [N·m].
+    pub torque: Stats,
+    /// True |ψ_s| [Wb].
+    pub flux: Stats,
+    /// |i_s|² [A²].
+    pub current_sq: Stats,
+    /// Leg changes counted at control instants inside the window.
+    pub leg_changes: u64,
+}
+
+impl WindowAcc {
+    /// New accumulator for [t0, t1).
+    pub fn new(t0: f64, t1: f64) -> Self {
+        Self { t0, t1, ..Default::default() }
+    }
+    /// True if t ∈ [t0, t1).
+    #[inline]
+    pub fn contains(&self, t: f64) -> bool {
+        t >= self.t0 && t < self.t1
+    }
+    /// Summary, per spec §8.2.
+    pub fn summary(&self) -> WindowMetrics {
+        let tm = self.torque.mean();
+        let fm = self.flux.mean();
+        WindowMetrics {
+            t0_s: self.t0,
+            t1_s: self.t1,
+            speed_mean_rad_s: self.speed.mean(),
+            speed_error_mean_rad_s: self.speed_err.mean(),
+            torque_mean_nm: tm,
+            torque_ripple_std_pct: 100.0 * self.torque.std() / tm.abs(),
+            torque_ripple_pp_pct: 100.0 * self.torque.pp() / tm.abs(),
+            flux_mean_wb: fm,
+            flux_ripple_std_pct: 100.0 * self.flux.std() / fm,
+            flux_ripple_pp_pct: 100.0 * self.flux.pp() / fm,
+            switching_frequency_hz: self.leg_changes as f64 / (2.0 * 3.0 * (self.t1 - self.t0)),
+            // Amplitude-invariant frame: i_a² + i_b² + i_c² = (3/2)|i_s|², so the phase RMS is √(mean|i_s|²/2).
+            phase_current_rms_a: Real::sqrt(self.current_sq.mean() / 2.0),
+        }
+    }
+}
+
+/// Metrics of one window (keys of `metrics.json`).
+#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+pub struct WindowMetrics {
+    /// Window start [s].
+    pub t0_s: f64,
+    /// Window end [s].
+    pub t1_s: f64,
+    /// mean Ω [rad/s].
+    pub speed_mean_rad_s: f64,
+    /// mean(Ω* − Ω) [rad/s].
+    pub speed_error_mean_rad_s: f64,
+    /// mean T_e [N·m].
+    pub torque_mean_nm: f64,
+    /// std(T_e)/|mean| [%].
+    pub torque_ripple_std_pct: f64,
+    /// (max − min)/|mean| [%].
+    pub torque_ripple_pp_pct: f64,
+    /// mean |ψ_s| [Wb].
+    pub flux_mean_wb: f64,
+    /// std(|ψ|)/mean [%].
+    pub flux_ripple_std_pct: f64,
+    /// (max − min)/mean [%].
+    pub flux_ripple_pp_pct: f64,
+    /// Average device switching frequency [Hz].
+    pub switching_frequency_hz: f64,
+    /// Phase current RMS [A].
+    pub phase_current_rms_a: f64,
+}
+
+/// Speed-response metrics (spec §8.2).
+#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+pub struct SpeedMetrics {
+    /// (max_{t<t_step} Ω − Ω*)/Ω* [%], 0 if negative.
+    pub overshoot_pct: f64,
+    /// Earliest t with |Ω − Ω*| ≤ 2 % Ω* until the load step [s].
+    pub settling_time_2pct_s: f64,
+    /// Same with 0.5 % [s].
+    pub settling_time_0p5pct_s: f64,
+    /// Time after the end of the reference ramp from which |Ω − Ω*| ≤ 0.5 % holds until the step [s].
+    pub settling_after_ramp_s: f64,
+    /// Ω* − min Ω over [t_step, t_step + 0.2 s) [rad/s].
+    pub load_step_dip_rad_s: f64,
+    /// Time after the step from which |Ω − Ω*| ≤ 0.1 % Ω* holds until t_step + 0.2 s [s].
+    pub load_step_recovery_s: f64,
+}
+
+/// Online speed-metric tracker.
+#[derive(Clone, Copy, Debug)]
+pub struct SpeedTracker {
+    target: f64,
+    t_step: f64,
+    t_ramp_end: f64,
+    h: f64,
+    max_before: f64,
+    viol_2: Option<f64>,
+    viol_05: Option<f64>,
+    viol_ramp: Option<f64>,
+    min_after: f64,
+    viol_recovery: Option<f64>,
+}
+
+impl SpeedTracker {
+    /// New tracker for target Ω* [rad/s], load step time, end of the reference ramp and sample step h [s].
+    pub fn new(target: f64, t_step: f64, t_ramp_end: f64, h: f64) -> Self {
+        Self {
+            target,
+            t_step,
+            t_ramp_end,
+            h,
+            max_before: f64::NEG_INFINITY,
+            viol_2: None,
+            viol_05: None,
+            viol_ramp: None,
+            min_after: f64::INFINITY,
+            viol_recovery: None,
+        }
+    }
+
+    /// Adds the sample Ω(t).
+    #[inline]
+    pub fn push(&mut self, t: f64, speed: f64) {
+        let e = (speed - self.target).abs();
+        let w = self.target.abs();
+        if t < self.t_step {
+            self.max_before = self.max_before.max(speed * self.target.signum0());
+            if e > 0.02 * w {
+                self.viol_2 = Some(t);
+            }
+            if e > 0.005 * w {
+                self.viol_05 = Some(t);
+                if t >= self.t_ramp_end {
+                    self.viol_ramp = Some(t);
+                }
+            }
+        } else if t < self.t_step + 0.2 {
+            self.min_after = self.min_after.min(speed * self.target.signum0());
+            if e > 0.001 * w && t > self.t_step {
+                self.viol_recovery = Some(t);
+            }
+        }
+    }
+
+    /// Final metrics.
+    pub fn summary(&self) -> SpeedMetrics {
+        let w = self.target.abs();
+        let after = |v: Option<f64>| v.map_or(0.0, |t| t + self.h);
+        SpeedMetrics {
+            overshoot_pct: (100.0 * (self.max_before - w) / w).max(0.0),
+            settling_time_2pct_s: after(self.viol_2),
+            settling_time_0p5pct_s: after(self.viol_05),
+            settling_after_ramp_s: self.viol_ramp.map_or(0.0, |t| (t + self.h - self.t_ramp_end).max(0.0)),
+            load_step_dip_rad_s: w - self.min_after,
+            load_step_recovery_s: self.viol_recovery.map_or(0.0, |t| t + self.h - self.t_step),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn stats_match_two_pass() {
+        let xs = [1.0, 2.0, 4.0, 7.0, 11.0];
+        let mut s = Stats::default();
+        xs.iter().for_each(|x| s.push(*x));
+        let m = xs.iter().sum::<f64>() / 5.0;
+        let v = xs.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / 5.0;
+        assert!((s.mean() - m).abs() < 1e-12 && (s.std() - Real::sqrt(v)).abs() < 1e-12);
+        assert_eq!(s.pp(), 10.0);
+    }
+
+    #[test]
+    fn speed_tracker_on_synthetic_response() {
+        // Ramp to 400 in 0.2 s, overshoot 1 % at 0.21 s, settle at 0.25 s; dip of 2 at 0.41 s.
+        let h = 1e-3;
+        let mut t = SpeedTracker::new(400.0, 0.4, 0.2, h);
+        for n in 0..600 {
+            let tt = n as f64 * h;
+            let w = if tt < 0.2 {
+                2000.0 * tt
+            } else if tt < 0.25 {
+                404.0
+            } else if (0.41..0.45).contains(&tt) {
+                398.0
+            } else {
+                400.0
+            };
+            t.push(tt, w);
+        }
+        let s = t.summary();
+        assert!((s.overshoot_pct - 1.0).abs() < 1e-12);
+        assert!((s.settling_after_ramp_s - 0.05).abs() < 1e-9, "{s:?}");
+        assert!((s.load_step_dip_rad_s - 2.0).abs() < 1e-12);
+        assert!((s.load_step_recovery_s - 0.05).abs() < 1e-9, "{s:?}");
+        assert!((s.settling_time_2pct_s - 0.196).abs() < 1e-9, "{s:?}");
+    }
+}

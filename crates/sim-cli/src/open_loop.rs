@@ -1,0 +1,83 @@
+//! Open-loop plant validation: fixed mechanical speed, constant dq voltage, from zero current
+//! (spec motor-control §1.1; compare with lab data or `../reference/pmsm_dq_step.csv`).
+
+use crate::config::positive;
+use crate::error::{Result, config_err};
+use pmsm::{Dq, Machine, MechParams, MotorParams, rk4_step};
+use serde::{Deserialize, Serialize};
+
+/// Open-loop run settings.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct OpenLoopConfig {
+    /// Motor.
+    pub motor: MotorParams,
+    /// Fixed mechanical speed Ω [rad/s]. Default 200.
+    pub speed_mech_rad_s: f64,
+    /// d voltage [V]. Default −20.
+    pub vd_v: f64,
+    /// q voltage [V]. Default 80.
+    pub vq_v: f64,
+    /// Duration [s]. Default 5e-3.
+    pub t_end_s: f64,
+    /// Output row interval [s]. Default 50e-6.
+    pub dt_s: f64,
+    /// Plant integration step h [s] (the plant's own; rows need not be multiples). Default 5e-6.
+    pub h_s: f64,
+}
+
+impl Default for OpenLoopConfig {
+    fn default() -> Self {
+        Self {
+            motor: MotorParams::default(),
+            speed_mech_rad_s: 200.0,
+            vd_v: -20.0,
+            vq_v: 80.0,
+            t_end_s: 5e-3,
+            dt_s: 50e-6,
+            h_s: 5e-6,
+        }
+    }
+}
+
+/// Rows (t [s], i_d [A], i_q [A], T_e [N·m]).
+pub type OpenLoopRows = Vec<[f64; 4]>;
+
+impl OpenLoopConfig {
+    /// Validates, naming the field.
+    pub fn validate(&self) -> Result<()> {
+        self.motor.validate()?;
+        crate::config::finite("speed_mech_rad_s", self.speed_mech_rad_s)?;
+        crate::config::finite("vd_v", self.vd_v)?;
+        crate::config::finite("vq_v", self.vq_v)?;
+        positive("t_end_s", self.t_end_s)?;
+        positive("dt_s", self.dt_s)?;
+        positive("h_s", self.h_s)?;
+        if self.t_end_s / self.dt_s > 1e7 {
+            return Err(config_err("dt_s", "more than 1e7 output rows"));
+        }
+        Ok(())
+    }
+}
+
+/// Integrates the flux-state dq model (RK4, step ≤ h) and samples every `dt_s`.
+pub fn run(cfg: &OpenLoopConfig) -> Result<OpenLoopRows> {
+    cfg.validate()?;
+    let m = Machine::new(cfg.motor, MechParams::default())?;
+    let w_e = cfg.motor.p() * cfg.speed_mech_rad_s;
+    let v = Dq::new(cfg.vd_v, cfg.vq_v);
+    let n_rows = (cfg.t_end_s / cfg.dt_s + 1e-9) as u64 + 1;
+    let sub = ((cfg.dt_s / cfg.h_s) - 1e-9).ceil().max(1.0) as u64;
+    let h = cfg.dt_s / sub as f64;
+    let mut psi = Dq::new(cfg.motor.flux_pm_wb, 0.0);
+    let mut rows = Vec::with_capacity(n_rows as usize);
+    for r in 0..n_rows {
+        let i = m.current_dq(psi);
+        rows.push([r as f64 * cfg.dt_s, i.d, i.q, m.torque(psi)]);
+        for j in 0..sub {
+            let t0 = (r * sub + j) as f64 * h;
+            psi = rk4_step(&psi, t0, h, |_, p| m.flux_derivative(*p, v, w_e));
+        }
+    }
+    Ok(rows)
+}

@@ -1,0 +1,131 @@
+//! Writers: `metrics.json`, `trace.csv` (units in the column names) and `trace.mcap`
+//! (JSON messages with a JSON Schema per channel, `log_time` in ns — what Foxglove reads).
+
+use crate::error::Result;
+use crate::trace::Trace;
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::Path;
+
+/// Writes any serialisable value as pretty JSON.
+pub fn write_json<T: Serialize>(path: &Path, v: &T) -> Result<()> {
+    let mut f = BufWriter::new(File::create(path)?);
+    serde_json::to_writer_pretty(&mut f, v).map_err(std::io::Error::other)?;
+    f.write_all(b"\n")?;
+    Ok(())
+}
+
+/// Writes the kept rows as CSV; the header names carry the units (`speed_mech_rad_s`).
+pub fn write_csv(path: &Path, trace: &Trace) -> Result<()> {
+    let mut f = BufWriter::new(File::create(path)?);
+    let names: Vec<&str> = trace.signals().iter().map(|s| s.name).collect();
+    writeln!(f, "{}", names.join(","))?;
+    let cols = trace.columns();
+    let mut line = String::new();
+    for r in 0..trace.len() {
+        line.clear();
+        for (c, col) in cols.iter().enumerate() {
+            if c > 0 {
+                line.push(',');
+            }
+            line.push_str(&format!("{:e}", col[r]));
+        }
+        writeln!(f, "{line}")?;
+    }
+    f.flush()?;
+    Ok(())
+}
+
+/// Writes rows of plain numbers under a header.
+pub fn write_rows_csv<const N: usize>(path: &Path, header: &str, rows: &[[f64; N]]) -> Result<()> {
+    let mut f = BufWriter::new(File::create(path)?);
+    writeln!(f, "{header}")?;
+    for r in rows {
+        let s: Vec<String> = r.iter().map(|v| format!("{v:e}")).collect();
+        writeln!(f, "{}", s.join(","))?;
+    }
+    f.flush()?;
+    Ok(())
+}
+
+/// JSON Schema of one channel: an object with one number property per signal.
+fn schema_for(trace: &Trace, topic: &str, name: &str) -> String {
+    let mut props = serde_json::Map::new();
+    for s in trace.signals().iter().filter(|s| s.topic == topic || s.name == "t_s") {
+        props.insert(
+            s.name.to_string(),
+            serde_json::json!({ "type": "number", "description": format!("unit: {}", s.unit) }),
+        );
+    }
+    serde_json::json!({ "title": name, "type": "object", "properties": props }).to_string()
+}
+
+/// Writes an MCAP file with one channel per topic of the trace's signals. `prefix` is prepended to
+/// topics (for multi-machine traces); `schema_prefix` names the schemas.
+pub fn write_mcap(path: &Path, trace: &Trace, schema_prefix: &str) -> Result<()> {
+    let mut w = mcap::WriteOptions::new()
+        .compression(None)
+        .profile("")
+        .create(BufWriter::new(File::create(path)?))?;
+    let mut topics: Vec<&'static str> = Vec::new();
+    for s in trace.signals() {
+        if !topics.contains(&s.topic) {
+            topics.push(s.topic);
+        }
+    }
+    let mut channels = Vec::new();
+    for topic in &topics {
+        let name = format!("{schema_prefix}{}", topic.trim_start_matches('/').replace('/', "."));
+        let schema = schema_for(trace, topic, &name);
+        let sid = w.add_schema(&name, "jsonschema", schema.as_bytes())?;
+        let cid = w.add_channel(sid, topic, "json", &BTreeMap::new())?;
+        let idx: Vec<usize> = trace
+            .signals()
+            .iter()
+            .enumerate()
+            .filter(|(_, s)| s.topic == *topic || s.name == "t_s")
+            .map(|(i, _)| i)
+            .collect();
+        channels.push((cid, idx));
+    }
+    let cols = trace.columns();
+    let names: Vec<&str> = trace.signals().iter().map(|s| s.name).collect();
+    let mut buf = Vec::with_capacity(1024);
+    for (r, &t_ns) in trace.log_time_ns().iter().enumerate() {
+        for (cid, idx) in &channels {
+            buf.clear();
+            buf.push(b'{');
+            for (n, &i) in idx.iter().enumerate() {
+                if n > 0 {
+                    buf.push(b',');
+                }
+                let v = cols[i][r];
+                let v = if v.is_finite() { v } else { 0.0 };
+                write!(buf, "\"{}\":{}", names[i], serde_json::Number::from_f64(v).expect("finite"))?;
+            }
+            buf.push(b'}');
+            w.write_to_known_channel(
+                &mcap::records::MessageHeader {
+                    channel_id: *cid,
+                    sequence: r as u32,
+                    log_time: t_ns,
+                    publish_time: t_ns,
+                },
+                &buf,
+            )?;
+        }
+    }
+    w.finish()?;
+    Ok(())
+}
+
+/// Writes metrics.json, trace.csv and trace.mcap into `dir` (created if needed).
+pub fn write_all<M: Serialize>(dir: &Path, metrics: &M, trace: &Trace, schema_prefix: &str) -> Result<()> {
+    std::fs::create_dir_all(dir)?;
+    write_json(&dir.join("metrics.json"), metrics)?;
+    write_csv(&dir.join("trace.csv"), trace)?;
+    write_mcap(&dir.join("trace.mcap"), trace, schema_prefix)?;
+    Ok(())
+}

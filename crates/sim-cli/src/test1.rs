@@ -1,0 +1,386 @@
+//! Test 1: one motor on the bench, closed speed loop (spec motor-control §8.1).
+//!
+//! One control step follows spec §3.7: sample i(k) → estimator with v(k−1) → speed loop every
+//! N_ω → MTPA → selector → S(k) held over [k, k+1] while the plant takes N_sub RK4 sub-steps.
+//! Metrics are taken on the sub-step grid (§8.2); the trace is sampled at control instants.
+
+use crate::config::{ControllerKind, SpeedSource, Test1Config};
+use crate::error::{EngineError, Result};
+use crate::metrics::{SpeedMetrics, SpeedTracker, WindowAcc, WindowMetrics};
+use crate::trace::{Signal, Trace, sig};
+use dtc::{ControllerModel, DriveController, DriveInputs, DriveSettings, HysteresisTable};
+use pmsm::{AlphaBeta, Machine, MachineState, SwitchState, rk4_step};
+use serde::Serialize;
+
+/// Signals of the Test 1 trace (sampled at control instants, before the step's integration).
+pub const SIGNALS: &[Signal] = &[
+    sig("t_s", "s", "/motor"),
+    sig("speed_mech_rad_s", "rad/s", "/motor"),
+    sig("speed_ref_rad_s", "rad/s", "/control"),
+    sig("speed_filtered_rad_s", "rad/s", "/control"),
+    sig("torque_nm", "N*m", "/motor"),
+    sig("torque_ref_nm", "N*m", "/control"),
+    sig("torque_est_nm", "N*m", "/control"),
+    sig("load_torque_nm", "N*m", "/motor"),
+    sig("flux_wb", "Wb", "/motor"),
+    sig("flux_ref_wb", "Wb", "/control"),
+    sig("flux_est_wb", "Wb", "/control"),
+    sig("psi_alpha_wb", "Wb", "/motor"),
+    sig("psi_beta_wb", "Wb", "/motor"),
+    sig("psi_alpha_est_wb", "Wb", "/control"),
+    sig("psi_beta_est_wb", "Wb", "/control"),
+    sig("i_alpha_a", "A", "/motor"),
+    sig("i_beta_a", "A", "/motor"),
+    sig("i_a_a", "A", "/motor"),
+    sig("i_b_a", "A", "/motor"),
+    sig("i_c_a", "A", "/motor"),
+    sig("i_d_a", "A", "/motor"),
+    sig("i_q_a", "A", "/motor"),
+    sig("theta_elec_rad", "rad", "/motor"),
+    sig("s_a", "1", "/inverter"),
+    sig("s_b", "1", "/inverter"),
+    sig("s_c", "1", "/inverter"),
+    sig("v_alpha_v", "V", "/inverter"),
+    sig("v_beta_v", "V", "/inverter"),
+    sig("i_dc_a", "A", "/inverter"),
+];
+
+/// Test 1 metrics (`metrics.json`).
+#[derive(Clone, Debug, Serialize)]
+pub struct Test1Metrics {
+    /// `"test1"`.
+    pub scenario: &'static str,
+    /// `"dtc"`, …
+    pub controller: ControllerKind,
+    /// `"encoder"`, …
+    pub speed_source: SpeedSource,
+    /// T_s [s].
+    pub control_period_s: f64,
+    /// Duration [s].
+    pub t_end_s: f64,
+    /// sha256 of the full-resolution trace.
+    pub trace_sha256: String,
+    /// Speed-response metrics.
+    pub speed: SpeedMetrics,
+    /// Window metrics.
+    pub windows: Windows,
+}
+
+/// The two steady-state windows.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct Windows {
+    /// Before the load step.
+    pub pre: WindowMetrics,
+    /// After the load step.
+    pub post: WindowMetrics,
+}
+
+/// A Test-1 simulation that can be stepped (Python `Simulation`) or run to the end.
+pub struct Test1Sim {
+    cfg: Test1Config,
+    machine: Machine,
+    x: MachineState,
+    ctrl: DriveController<f64, HysteresisTable<f64>>,
+    k: u64,
+    n_end: u64,
+    k_load_step: u64,
+    ts: f64,
+    h: f64,
+    s_prev: SwitchState,
+    s_pending: SwitchState,
+    v_prev: AlphaBeta<f64>,
+    speed_override: Option<f64>,
+    load_override: Option<f64>,
+    trace: Trace,
+    pre: WindowAcc,
+    post: WindowAcc,
+    speed: SpeedTracker,
+    i_limit: f64,
+}
+
+/// Rounds a time to a whole number of periods.
+fn ticks(t: f64, period: f64) -> u64 {
+    let n = t / period;
+    if n <= 0.0 { 0 } else { (n + 0.5) as u64 }
+}
+
+impl Test1Sim {
+    /// Validates the config and builds the simulation at t = 0.
+    pub fn new(cfg: Test1Config) -> Result<Self> {
+        cfg.validate()?;
+        let machine = Machine::new(cfg.motor, cfg.mechanics)?;
+        let c = &cfg.control;
+        let ms = c.model_scale;
+        let model_params = cfg.motor.scaled(ms.rs, ms.ld, ms.lq, ms.flux_pm);
+        let theta_e0 = cfg.motor.p() * cfg.scenario.theta_mech0_rad;
+        let settings = DriveSettings {
+            model: ControllerModel::from_motor(&model_params),
+            i_max: cfg.motor.i_max_a,
+            ts: c.control_period_s,
+            speed_divider: c.speed_divider,
+            flux_estimator: c.flux_estimator,
+            smc: c.smc,
+            flux_cap_v_dc: c.flux_cap.then_some(cfg.inverter.v_dc_v),
+            theta_elec0: pmsm::math::wrap_2pi(theta_e0),
+        };
+        let selector = match c.controller {
+            ControllerKind::Dtc => HysteresisTable::new(c.flux_band_wb, c.torque_band_nm, c.zero_vector),
+        };
+        let ts = c.control_period_s;
+        let h = ts / c.n_sub as f64;
+        let s = &cfg.scenario;
+        let ramp_end = ramp_end_time(&s.profile, s.speed_ref_rad_s);
+        Ok(Self {
+            x: machine.initial_state(0.0, s.theta_mech0_rad),
+            machine,
+            ctrl: DriveController::new(&settings, selector),
+            k: 0,
+            n_end: ticks(s.t_end_s, ts),
+            k_load_step: ticks(s.load_step_s, ts),
+            ts,
+            h,
+            s_prev: SwitchState::V0,
+            s_pending: SwitchState::V0,
+            v_prev: AlphaBeta::ZERO,
+            speed_override: None,
+            load_override: None,
+            trace: Trace::new(SIGNALS.to_vec(), cfg.output.decimation),
+            pre: WindowAcc::new(s.window_pre_s[0], s.window_pre_s[1]),
+            post: WindowAcc::new(s.window_post_s[0], s.window_post_s[1]),
+            speed: SpeedTracker::new(s.speed_ref_rad_s, ticks(s.load_step_s, ts) as f64 * ts, ramp_end, h),
+            i_limit: 20.0 * cfg.motor.i_max_a,
+            cfg,
+        })
+    }
+
+    /// The config in force.
+    pub fn config(&self) -> &Test1Config {
+        &self.cfg
+    }
+    /// Control steps taken.
+    pub fn step_index(&self) -> u64 {
+        self.k
+    }
+    /// Steps of the full scenario.
+    pub fn steps_total(&self) -> u64 {
+        self.n_end
+    }
+    /// Simulated time [s].
+    pub fn time_s(&self) -> f64 {
+        self.k as f64 * self.ts
+    }
+    /// Plant state.
+    pub fn plant_state(&self) -> &MachineState {
+        &self.x
+    }
+    /// The machine model.
+    pub fn machine(&self) -> &Machine {
+        &self.machine
+    }
+    /// Overrides the speed target Ω* [rad/s] from now on (None: back to the scenario profile).
+    pub fn set_speed_ref(&mut self, w: Option<f64>) {
+        self.speed_override = w;
+    }
+    /// Overrides the load torque [N·m] from now on (None: back to the scenario timeline).
+    pub fn set_load_torque(&mut self, t: Option<f64>) {
+        self.load_override = t;
+    }
+    /// The trace so far.
+    pub fn trace(&self) -> &Trace {
+        &self.trace
+    }
+
+    fn load_at(&self, k: u64) -> f64 {
+        if let Some(t) = self.load_override {
+            return t;
+        }
+        let s = &self.cfg.scenario;
+        if k >= self.k_load_step { s.load_final_nm } else { s.load_initial_nm }
+    }
+
+    fn speed_ref_at(&self, t: f64) -> (f64, f64) {
+        match self.speed_override {
+            Some(w) => (w, 0.0),
+            None => self.cfg.scenario.profile.at(t, self.cfg.scenario.speed_ref_rad_s),
+        }
+    }
+
+    /// Advances one control period.
+    pub fn step(&mut self) -> Result<()> {
+        let k = self.k;
+        let t = k as f64 * self.ts;
+        let o = self.machine.outputs(&self.x);
+        let (speed_ref, accel_ref) = self.speed_ref_at(t);
+        let (theta, speed) = match self.cfg.control.speed_source {
+            SpeedSource::Encoder => (o.theta_elec, o.speed_mech),
+        };
+        let inp = DriveInputs {
+            i_ab: o.i_ab,
+            v_prev: self.v_prev,
+            theta_elec: theta,
+            speed_mech: speed,
+            speed_ref,
+            accel_ref,
+            speed_elec: self.machine.motor.p() * speed,
+        };
+        let out = self.ctrl.update(&inp);
+        let s_now = if self.cfg.control.delay_one_sample {
+            core::mem::replace(&mut self.s_pending, out.switch)
+        } else {
+            out.switch
+        };
+        let v_dc = self.cfg.inverter.v_dc_v;
+        let v = s_now.voltage(v_dc);
+        let load = self.load_at(k);
+        let i_abc = o.i_ab.to_abc();
+        let row = [
+            t,
+            o.speed_mech,
+            speed_ref,
+            out.smc.speed_filtered,
+            o.torque,
+            out.torque_ref,
+            out.estimate.torque,
+            load,
+            o.psi_ab.norm(),
+            out.flux_ref,
+            out.estimate.magnitude,
+            o.psi_ab.alpha,
+            o.psi_ab.beta,
+            out.estimate.psi.alpha,
+            out.estimate.psi.beta,
+            o.i_ab.alpha,
+            o.i_ab.beta,
+            i_abc.a,
+            i_abc.b,
+            i_abc.c,
+            o.i_dq.d,
+            o.i_dq.q,
+            o.theta_elec,
+            s_now.a() as u8 as f64,
+            s_now.b() as u8 as f64,
+            s_now.c() as u8 as f64,
+            v.alpha,
+            v.beta,
+            s_now.dc_current(i_abc),
+        ];
+        self.trace.record(k * (self.ts * 1e9 + 0.5) as u64, &row);
+        // Leg changes at this control instant count in the window that contains it.
+        let changes = self.s_prev.leg_changes(s_now) as u64;
+        for w in [&mut self.pre, &mut self.post] {
+            if w.contains(t) {
+                w.leg_changes += changes;
+            }
+        }
+        // Plant: N_sub RK4 sub-steps with the voltage held (ZOH), load sampled per sub-step.
+        let n_sub = self.cfg.control.n_sub as u64;
+        let m = self.machine;
+        for j in 0..n_sub {
+            let n = k * n_sub + j;
+            let t0 = n as f64 * self.h;
+            self.x = rk4_step(&self.x, t0, self.h, |_, s| m.derivative(s, v, load));
+            let t1 = (n + 1) as f64 * self.h;
+            self.on_substep(t1);
+        }
+        self.s_prev = s_now;
+        self.v_prev = v;
+        self.k += 1;
+        self.check_divergence()
+    }
+
+    #[inline]
+    fn on_substep(&mut self, t: f64) {
+        let x = &self.x;
+        let speed = x.speed_mech;
+        self.speed.push(t, speed);
+        for w in [&mut self.pre, &mut self.post] {
+            if w.contains(t) {
+                let i = self.machine.current_dq(x.psi);
+                let (w_ref, _) = match self.speed_override {
+                    Some(v) => (v, 0.0),
+                    None => self.cfg.scenario.profile.at(t, self.cfg.scenario.speed_ref_rad_s),
+                };
+                w.speed.push(speed);
+                w.speed_err.push(w_ref - speed);
+                w.torque.push(self.machine.torque(x.psi));
+                w.flux.push(x.psi.norm());
+                w.current_sq.push(i.d * i.d + i.q * i.q);
+            }
+        }
+    }
+
+    fn check_divergence(&self) -> Result<()> {
+        let x = &self.x;
+        let i = self.machine.current_dq(x.psi);
+        let bad = if !(x.psi.d.is_finite() && x.psi.q.is_finite() && x.speed_mech.is_finite()) {
+            Some("non-finite plant state".to_string())
+        } else if i.norm() > self.i_limit {
+            Some(format!("stator current {:.1} A exceeds 20 x i_max_a", i.norm()))
+        } else if x.speed_mech.abs() > 100.0 * self.cfg.scenario.speed_ref_rad_s.abs().max(10.0) {
+            Some(format!("speed {:.1} rad/s runaway", x.speed_mech))
+        } else {
+            None
+        };
+        match bad {
+            None => Ok(()),
+            Some(detail) => Err(EngineError::Diverged { t_s: self.time_s(), step: self.k, detail }),
+        }
+    }
+
+    /// Runs `n` control steps (stops early at an error).
+    pub fn step_n(&mut self, n: u64) -> Result<()> {
+        for _ in 0..n {
+            self.step()?;
+        }
+        Ok(())
+    }
+
+    /// Runs to the scenario end.
+    pub fn run_to_end(&mut self) -> Result<()> {
+        while self.k < self.n_end {
+            self.step()?;
+        }
+        Ok(())
+    }
+
+    /// Metrics of the run so far.
+    pub fn metrics(&self) -> Test1Metrics {
+        Test1Metrics {
+            scenario: "test1",
+            controller: self.cfg.control.controller,
+            speed_source: self.cfg.control.speed_source,
+            control_period_s: self.ts,
+            t_end_s: self.cfg.scenario.t_end_s,
+            trace_sha256: self.trace.digest(),
+            speed: self.speed.summary(),
+            windows: Windows { pre: self.pre.summary(), post: self.post.summary() },
+        }
+    }
+
+    /// Consumes the simulation, returning metrics and trace.
+    pub fn finish(self) -> (Test1Metrics, Trace) {
+        let m = self.metrics();
+        (m, self.trace)
+    }
+}
+
+/// Time at which the reference profile reaches its target [s].
+pub fn ramp_end_time(p: &dtc::SpeedProfile, target: f64) -> f64 {
+    let w = target.abs();
+    match *p {
+        dtc::SpeedProfile::Step => 0.0,
+        dtc::SpeedProfile::Ramp { accel_rad_s2 } => w / accel_rad_s2,
+        dtc::SpeedProfile::SCurve { accel_rad_s2, jerk_rad_s3 } => {
+            let a_p = accel_rad_s2.min(pmsm::Real::sqrt(w * jerk_rad_s3));
+            let tj = a_p / jerk_rad_s3;
+            2.0 * tj + (w / a_p - tj).max(0.0)
+        }
+    }
+}
+
+/// Runs Test 1 to the end.
+pub fn run(cfg: Test1Config) -> Result<(Test1Metrics, Trace)> {
+    let mut sim = Test1Sim::new(cfg)?;
+    sim.run_to_end()?;
+    Ok(sim.finish())
+}

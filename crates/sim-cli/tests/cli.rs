@@ -1,0 +1,169 @@
+//! The command-line contract: outputs, metric keys, exit codes, messages.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_sim-cli"))
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn keys(v: &serde_json::Value) -> Vec<String> {
+    let mut k: Vec<String> = v.as_object().unwrap().keys().cloned().collect();
+    k.sort();
+    k
+}
+
+#[test]
+fn test1_writes_metrics_trace_and_mcap() {
+    let out = tmp("t1");
+    let o = bin()
+        .args(["test1", "--set", "scenario.t_end_s=0.1", "--set", "scenario.window_pre_s=[0.05,0.06]"])
+        .args(["--set", "scenario.window_post_s=[0.08,0.1]", "--set", "scenario.load_step_s=0.07", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap();
+    assert_eq!(
+        keys(&m),
+        [
+            "control_period_s",
+            "controller",
+            "scenario",
+            "speed",
+            "speed_source",
+            "t_end_s",
+            "trace_sha256",
+            "windows"
+        ]
+    );
+    assert!(stdout.contains(m["trace_sha256"].as_str().unwrap()));
+    assert_eq!(
+        keys(&m["speed"]),
+        [
+            "load_step_dip_rad_s",
+            "load_step_recovery_s",
+            "overshoot_pct",
+            "settling_after_ramp_s",
+            "settling_time_0p5pct_s",
+            "settling_time_2pct_s"
+        ]
+    );
+    for w in ["pre", "post"] {
+        assert_eq!(
+            keys(&m["windows"][w]),
+            [
+                "flux_mean_wb",
+                "flux_ripple_pp_pct",
+                "flux_ripple_std_pct",
+                "phase_current_rms_a",
+                "speed_error_mean_rad_s",
+                "speed_mean_rad_s",
+                "switching_frequency_hz",
+                "t0_s",
+                "t1_s",
+                "torque_mean_nm",
+                "torque_ripple_pp_pct",
+                "torque_ripple_std_pct"
+            ]
+        );
+    }
+    // CSV: header with unit-suffixed names, 5000 steps / decimation 10 = 500 rows.
+    let csv = std::fs::read_to_string(out.join("trace.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert!(lines.next().unwrap().starts_with("t_s,speed_mech_rad_s,"));
+    assert_eq!(lines.count(), 500);
+    // MCAP: readable, JSON schema per channel, ns log times.
+    let bytes = std::fs::read(out.join("trace.mcap")).unwrap();
+    let mut topics = std::collections::BTreeMap::new();
+    let mut last_t = 0;
+    for msg in mcap::MessageStream::new(&bytes).unwrap() {
+        let msg = msg.unwrap();
+        let schema = msg.channel.schema.as_ref().unwrap();
+        assert_eq!(schema.encoding, "jsonschema");
+        assert_eq!(msg.channel.message_encoding, "json");
+        let v: serde_json::Value = serde_json::from_slice(&msg.data).unwrap();
+        assert!(v["t_s"].is_number());
+        last_t = last_t.max(msg.log_time);
+        *topics.entry(msg.channel.topic.clone()).or_insert(0) += 1;
+    }
+    assert_eq!(topics.keys().collect::<Vec<_>>(), ["/control", "/inverter", "/motor"]);
+    assert!(topics.values().all(|n| *n == 500));
+    assert_eq!(last_t, 499 * 10 * 20_000);
+}
+
+#[test]
+fn bad_input_exits_non_zero_naming_the_field() {
+    for (args, field) in [
+        (vec!["--set", "motor.ld_h=-1e-3"], "motor.ld_h"),
+        (vec!["--set", "control.control_period_s=2e-3"], "control.control_period_s"),
+        (vec!["--set", "inverter.v_dc_v=nan"], "inverter.v_dc_v"),
+        (vec!["--set", "motor.nonsense=1.0"], "nonsense"),
+    ] {
+        let o = bin().arg("test1").args(&args).arg("--out").arg(tmp("bad")).output().unwrap();
+        assert!(!o.status.success());
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert!(e.contains(field), "{args:?}: {e}");
+    }
+    let p = tmp("cfg");
+    std::fs::create_dir_all(&p).unwrap();
+    std::fs::write(p.join("bad.toml"), "[scenario]\nt_end_s = -1.0\n").unwrap();
+    let o = bin().arg("test1").arg("--config").arg(p.join("bad.toml")).output().unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("scenario.t_end_s"));
+}
+
+#[test]
+fn print_config_round_trips() {
+    let o = bin().args(["test1", "--print-config"]).output().unwrap();
+    assert!(o.status.success());
+    let text = String::from_utf8(o.stdout).unwrap();
+    assert!(text.contains("rs_ohm = 0.45") && text.contains("[control.smc]"), "{text}");
+    let p = tmp("pc");
+    std::fs::create_dir_all(&p).unwrap();
+    std::fs::write(p.join("c.toml"), &text).unwrap();
+    let o = bin().arg("test1").arg("--config").arg(p.join("c.toml")).arg("--print-config").output().unwrap();
+    assert_eq!(String::from_utf8(o.stdout).unwrap(), text);
+}
+
+#[test]
+fn open_loop_writes_the_documented_csv() {
+    let out = tmp("ol");
+    let o = bin()
+        .args([
+            "open-loop",
+            "--speed-mech",
+            "200",
+            "--vd",
+            "-20",
+            "--vq",
+            "80",
+            "--t-end",
+            "5e-3",
+            "--dt",
+            "5e-5",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = std::fs::read_to_string(out.join("open_loop.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(lines.next().unwrap(), "t_s,id_a,iq_a,torque_nm");
+    assert_eq!(lines.count(), 101);
+    let o = bin()
+        .args(["open-loop", "--speed-mech", "200", "--vd", "0", "--vq", "0", "--t-end", "-1", "--dt", "1e-5"])
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("t_end_s"));
+}

@@ -1,0 +1,46 @@
+#!/usr/bin/env bash
+# The one test command: sets up what the tests need on a fresh machine and runs them all
+# (Rust: fmt, clippy, no_std thumb build, tests; Python: wheel in a fresh venv + pytest).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+start=$(date +%s)
+step() { printf '\n== %s (%ss)\n' "$1" "$(( $(date +%s) - start ))"; }
+
+step "toolchain"
+cargo --version
+rustup component add rustfmt clippy >/dev/null 2>&1 || true
+
+step "cargo fmt --check"
+cargo fmt --all -- --check
+
+step "cargo clippy -D warnings"
+cargo clippy --workspace --all-targets -- -D warnings
+
+step "no_std build for thumbv7em-none-eabihf"
+NOSTD_CRATES=()
+for c in pmsm dtc observer nn vehicle; do
+  [ -d "crates/$c" ] && NOSTD_CRATES+=(-p "$c")
+done
+if rustup target list --installed 2>/dev/null | grep -q '^thumbv7em-none-eabihf$' \
+   || rustup target add thumbv7em-none-eabihf >/dev/null 2>&1; then
+  cargo build "${NOSTD_CRATES[@]}" --no-default-features --target thumbv7em-none-eabihf
+else
+  echo "SKIPPED: the thumbv7em-none-eabihf target cannot be installed on this machine"
+fi
+
+step "cargo test (workspace, all targets; benches run once in test mode)"
+cargo test --workspace --all-targets
+cargo test --workspace --doc
+
+if [ -f crates/py/pyproject.toml ]; then
+  step "python: venv, wheel, pytest"
+  python3 -m venv .venv
+  .venv/bin/python -m pip install --quiet --upgrade pip
+  .venv/bin/python -m pip install --quiet -r crates/py/requirements-test.txt
+  rm -rf target/wheels
+  .venv/bin/maturin build --release -m crates/py/Cargo.toml --out target/wheels
+  .venv/bin/python -m pip install --quiet --force-reinstall --no-deps target/wheels/evtraction_rs-*.whl
+  .venv/bin/python -m pytest -q crates/py/tests
+fi
+
+step "done"

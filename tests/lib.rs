@@ -1,0 +1,6 @@
+//! Integration tests: physics against exact solutions and reference data, Test 1 acceptance,
+//! determinism and input validation.
+
+mod open_loop_reference;
+mod test1_acceptance;
+mod validation;

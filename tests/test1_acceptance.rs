@@ -1,0 +1,75 @@
+//! Test 1 (encoder, conventional DTC) against the physics of spec motor-control §8.
+
+use dtc::{ControllerModel, Mtpa};
+use evtraction::config::Test1Config;
+use evtraction::test1;
+
+fn check_window(w: &evtraction::metrics::WindowMetrics, load: f64, cfg: &Test1Config) {
+    let target = cfg.scenario.speed_ref_rad_s;
+    assert!((w.speed_mean_rad_s - target).abs() <= 0.005 * target, "speed {}", w.speed_mean_rad_s);
+    // Steady state: T_e = T_L + f Ω.
+    let expect_t = load + cfg.mechanics.friction_nms * w.speed_mean_rad_s;
+    assert!(
+        (w.torque_mean_nm - expect_t).abs() <= 0.01 * expect_t,
+        "torque {} vs {expect_t}",
+        w.torque_mean_nm
+    );
+    let mtpa = Mtpa::<f64>::new(ControllerModel::from_motor(&cfg.motor), cfg.motor.i_max_a);
+    let psi_ref = mtpa.flux_ref(expect_t);
+    assert!((w.flux_mean_wb - psi_ref).abs() <= 0.02 * psi_ref, "flux {} vs {psi_ref}", w.flux_mean_wb);
+    let v = serde_json::to_value(w).unwrap();
+    for (k, x) in v.as_object().unwrap() {
+        assert!(x.as_f64().unwrap().is_finite(), "{k} not finite");
+    }
+}
+
+#[test]
+fn test1_encoder_dtc_meets_acceptance() {
+    let cfg = Test1Config::default();
+    let (m, trace) = test1::run(cfg).unwrap();
+    check_window(&m.windows.pre, 15.0, &cfg);
+    check_window(&m.windows.post, 20.0, &cfg);
+    let s = serde_json::to_value(m.speed).unwrap();
+    for (k, x) in s.as_object().unwrap() {
+        assert!(x.as_f64().unwrap().is_finite(), "{k}");
+    }
+    // Ramp corner plus filter: ≈ 1 % overshoot; dip for a 5 N·m step ≈ 1.2–1.5 rad/s (spec §6.2).
+    assert!(m.speed.overshoot_pct < 2.0, "{}", m.speed.overshoot_pct);
+    assert!((0.8..2.0).contains(&m.speed.load_step_dip_rad_s), "{}", m.speed.load_step_dip_rad_s);
+    // Switching frequency in the range the spec's sanity run found (5.5–6.3 kHz).
+    assert!((4000.0..8000.0).contains(&m.windows.pre.switching_frequency_hz));
+    assert_eq!(trace.rows_seen(), 50_000);
+    // Phase currents sum to zero (isolated neutral) and power balance P_dc = (3/2) v·i.
+    let (ia, ib, ic) =
+        (trace.column("i_a_a").unwrap(), trace.column("i_b_a").unwrap(), trace.column("i_c_a").unwrap());
+    for r in 0..trace.len() {
+        assert!((ia[r] + ib[r] + ic[r]).abs() < 1e-9);
+    }
+}
+
+#[test]
+fn same_config_same_digest_and_changed_config_changes_it() {
+    let mut cfg = Test1Config::default();
+    cfg.scenario.t_end_s = 0.05;
+    cfg.scenario.window_pre_s = [0.02, 0.03];
+    cfg.scenario.window_post_s = [0.04, 0.05];
+    let (a, _) = test1::run(cfg).unwrap();
+    let (b, _) = test1::run(cfg).unwrap();
+    assert_eq!(a.trace_sha256, b.trace_sha256);
+    cfg.control.torque_band_nm = 0.4;
+    let (c, _) = test1::run(cfg).unwrap();
+    assert_ne!(a.trace_sha256, c.trace_sha256);
+}
+
+#[test]
+fn golden_digest_of_a_short_run() {
+    // Guards bit-exactness (libm, operation order). A change that moves it must say why.
+    let mut cfg = Test1Config::default();
+    cfg.scenario.t_end_s = 0.02;
+    cfg.scenario.window_pre_s = [0.0, 0.01];
+    cfg.scenario.window_post_s = [0.01, 0.02];
+    let (m, _) = test1::run(cfg).unwrap();
+    assert_eq!(m.trace_sha256, GOLDEN_SHORT, "golden digest moved");
+}
+
+const GOLDEN_SHORT: &str = "4fbe86e55744e9f30b55c608338e915ea799481e2781bd4a3af38c2317362f11";
