@@ -1,2 +1,14 @@
-//! MRAS speed and angle observer for the IPMSM (spec motor-control §5)
+#![doc = include_str!("../README.md")]
 #![no_std]
+#![warn(missing_docs)]
+
+#[cfg(feature = "std")]
+extern crate std;
+
+pub mod active_flux;
+pub mod mras;
+pub mod params;
+
+pub use active_flux::active_flux_angle;
+pub use mras::{Mras, MrasEstimate};
+pub use params::{Discretisation, MrasLaw, MrasParams, ObserverModel, VoltageTiming, euler_speed_elec_bound};
