@@ -10,6 +10,7 @@ pub mod config;
 pub mod error;
 pub mod metrics;
 pub mod open_loop;
+pub mod scenario;
 pub mod output;
 pub mod test1;
 pub mod trace;
