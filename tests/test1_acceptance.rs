@@ -72,4 +72,23 @@ fn golden_digest_of_a_short_run() {
     assert_eq!(m.trace_sha256, GOLDEN_SHORT, "golden digest moved");
 }
 
-const GOLDEN_SHORT: &str = "4fbe86e55744e9f30b55c608338e915ea799481e2781bd4a3af38c2317362f11";
+const GOLDEN_SHORT: &str = "2866b090659b95424360b880bbecebc6eb06f77c807afe65c0364db8f513dcb9";
+
+#[test]
+fn test1_sensorless_mras_meets_acceptance_and_is_close_to_encoder() {
+    let mut cfg = Test1Config::default();
+    cfg.control.speed_source = evtraction::config::SpeedSource::Mras;
+    let (m, _) = test1::run(cfg).unwrap();
+    check_window(&m.windows.pre, 15.0, &cfg);
+    check_window(&m.windows.post, 20.0, &cfg);
+    for o in [m.observer.pre, m.observer.post] {
+        assert!(o.speed_error_rms_rad_s < 1.0, "{o:?}");
+        assert!(o.angle_error_max_rad < 0.01, "{o:?}");
+    }
+    let (e, _) = test1::run(Test1Config::default()).unwrap();
+    for (a, b) in [(&m.windows.pre, &e.windows.pre), (&m.windows.post, &e.windows.post)] {
+        assert!((a.torque_mean_nm - b.torque_mean_nm).abs() < 0.05);
+        assert!((a.flux_mean_wb - b.flux_mean_wb).abs() < 1e-4);
+        assert!((a.torque_ripple_std_pct - b.torque_ripple_std_pct).abs() < 1.0);
+    }
+}

@@ -1,2 +1,34 @@
-//! Fixed-size MLP inference and Levenberg-Marquardt training for the DTNC switching controller (spec motor-control §7)
+#![doc = include_str!("../README.md")]
 #![no_std]
+#![warn(missing_docs)]
+
+#[cfg(feature = "std")]
+extern crate std;
+
+pub mod any;
+pub mod error;
+mod math;
+pub mod mlp;
+pub mod prng;
+
+#[cfg(feature = "std")]
+pub mod document;
+#[cfg(feature = "std")]
+pub mod settings;
+#[cfg(feature = "train")]
+pub mod train;
+
+pub use any::AnyMlp;
+pub use error::WeightsError;
+pub use mlp::{
+    Accuracy, AngleEncoding, Dense, HIDDEN, InitScheme, InputScaling, Mlp, MlpRaw, MlpSinCos, OUTPUTS,
+    accuracy, logsig, mse, threshold,
+};
+pub use prng::SplitMix64;
+
+#[cfg(feature = "std")]
+pub use document::{TrainingMeta, WeightsDocument, canonical_bytes, content_hash, content_hash_hex};
+#[cfg(feature = "std")]
+pub use settings::{EpochReport, LmSettings, StopReason, TrainError, TrainReport, TrainSummary};
+#[cfg(feature = "train")]
+pub use train::{jacobian, split_every_nth, train_lm, train_lm_from};

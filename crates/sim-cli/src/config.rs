@@ -24,6 +24,76 @@ pub enum SpeedSource {
     /// Ideal encoder: true speed and angle.
     #[default]
     Encoder,
+    /// Sensorless: the MRAS observer's estimated speed and angle (spec §5).
+    Mras,
+}
+
+/// MRAS observer settings (spec §5.2–§5.4); its machine model is the controller's model
+/// (`[motor]` × `[control.model_scale]`) and its period the control period.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ObserverConfig {
+    /// K_p [rad/s per A²]. Default 0.2.
+    pub kp: f64,
+    /// K_i [rad/s² per A²]. Default 200.
+    pub ki: f64,
+    /// Adaptation law: `weighted` (default), `paper28`, `identity`.
+    pub law: observer::MrasLaw,
+    /// Adjustable-model discretisation: `forward_euler` (default) or `exact_zoh`.
+    pub discretisation: observer::Discretisation,
+    /// Voltage rotation: `mid_interval` (default) or `sample_instant`.
+    pub voltage_timing: observer::VoltageTiming,
+    /// Saturation of |Ω̂| [rad/s]. Default 1000.
+    pub speed_mech_max: f64,
+}
+
+impl Default for ObserverConfig {
+    fn default() -> Self {
+        let d = observer::MrasParams::<f64>::default();
+        Self {
+            kp: d.kp,
+            ki: d.ki,
+            law: d.law,
+            discretisation: d.discretisation,
+            voltage_timing: d.voltage_timing,
+            speed_mech_max: d.speed_mech_max,
+        }
+    }
+}
+
+impl ObserverConfig {
+    /// The observer parameters for a controller model, period and initial angle.
+    pub fn params(&self, model: &MotorParams, ts: f64, theta_elec0: f64) -> observer::MrasParams<f64> {
+        observer::MrasParams {
+            model: observer::ObserverModel::from_motor(model),
+            kp: self.kp,
+            ki: self.ki,
+            law: self.law,
+            discretisation: self.discretisation,
+            voltage_timing: self.voltage_timing,
+            ts_s: ts,
+            theta_elec0,
+            speed_elec0: 0.0,
+            speed_filter_tau_s: 2e-3,
+            speed_mech_max: self.speed_mech_max,
+        }
+    }
+}
+
+/// Current-sensor model: seeded Gaussian noise on each measured phase current.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SensorConfig {
+    /// σ of the noise added to each of i_a, i_b (i_c = −i_a − i_b) [A]. Default 0 (ideal).
+    pub current_noise_std_a: f64,
+    /// PRNG seed (splitmix64). Default 1.
+    pub seed: u64,
+}
+
+impl Default for SensorConfig {
+    fn default() -> Self {
+        Self { current_noise_std_a: 0.0, seed: 1 }
+    }
 }
 
 /// Multipliers applied to the motor parameters to form the controller's model (1 = exact).
@@ -167,6 +237,10 @@ pub struct Test1Config {
     pub control: ControlConfig,
     /// Scenario timeline.
     pub scenario: Test1Scenario,
+    /// MRAS observer (runs in every mode; closes the loop with `speed_source = "mras"`).
+    pub observer: ObserverConfig,
+    /// Current sensors.
+    pub sensors: SensorConfig,
     /// Output decimation.
     pub output: OutputConfig,
 }
@@ -243,6 +317,21 @@ impl Test1Config {
             if !(w[0] >= 0.0 && w[1] > w[0] && w[1] <= s.t_end_s + 1e-12) {
                 return Err(config_err(name, format!("must satisfy 0 <= t0 < t1 <= t_end_s (got {w:?})")));
             }
+        }
+        let o = &self.observer;
+        if !(o.kp.is_finite() && o.kp >= 0.0) {
+            return Err(config_err("observer.kp", "must be finite and >= 0"));
+        }
+        if !(o.ki.is_finite() && o.ki >= 0.0) {
+            return Err(config_err("observer.ki", "must be finite and >= 0"));
+        }
+        positive("observer.speed_mech_max", o.speed_mech_max)?;
+        let n = self.sensors.current_noise_std_a;
+        if !(n.is_finite() && n >= 0.0) {
+            return Err(config_err(
+                "sensors.current_noise_std_a",
+                format!("must be finite and >= 0 (got {n})"),
+            ));
         }
         if self.output.decimation == 0 {
             return Err(config_err("output.decimation", "must be >= 1"));

@@ -9,9 +9,10 @@
 pub mod config;
 pub mod error;
 pub mod metrics;
+pub mod noise;
 pub mod open_loop;
-pub mod scenario;
 pub mod output;
+pub mod scenario;
 pub mod test1;
 pub mod trace;
 

@@ -137,6 +137,53 @@ pub struct WindowMetrics {
     pub phase_current_rms_a: f64,
 }
 
+/// Observer error accumulator (control instants).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct ObserverAcc {
+    speed: Stats,
+    speed_sq: Stats,
+    speed_abs_max: f64,
+    angle: Stats,
+    angle_abs_max: f64,
+}
+
+impl ObserverAcc {
+    /// Adds e_Ω = Ω̂ − Ω [rad/s] and e_θ = wrap(θ̂_e − θ_e) [rad].
+    #[inline]
+    pub fn push(&mut self, e_speed: f64, e_angle: f64) {
+        self.speed.push(e_speed);
+        self.speed_sq.push(e_speed * e_speed);
+        self.speed_abs_max = self.speed_abs_max.max(e_speed.abs());
+        self.angle.push(e_angle);
+        self.angle_abs_max = self.angle_abs_max.max(e_angle.abs());
+    }
+    /// Summary.
+    pub fn summary(&self) -> ObserverMetrics {
+        ObserverMetrics {
+            speed_error_mean_rad_s: self.speed.mean(),
+            speed_error_rms_rad_s: Real::sqrt(self.speed_sq.mean()),
+            speed_error_max_rad_s: self.speed_abs_max,
+            angle_error_mean_rad: self.angle.mean(),
+            angle_error_max_rad: self.angle_abs_max,
+        }
+    }
+}
+
+/// MRAS errors over one window (spec §8.2).
+#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+pub struct ObserverMetrics {
+    /// mean(Ω̂ − Ω) [rad/s].
+    pub speed_error_mean_rad_s: f64,
+    /// RMS(Ω̂ − Ω) [rad/s].
+    pub speed_error_rms_rad_s: f64,
+    /// max |Ω̂ − Ω| [rad/s].
+    pub speed_error_max_rad_s: f64,
+    /// mean wrap(θ̂_e − θ_e) [rad].
+    pub angle_error_mean_rad: f64,
+    /// max |wrap(θ̂_e − θ_e)| [rad].
+    pub angle_error_max_rad: f64,
+}
+
 /// Speed-response metrics (spec §8.2).
 #[derive(Clone, Copy, Debug, Serialize, PartialEq)]
 pub struct SpeedMetrics {

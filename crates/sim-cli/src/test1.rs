@@ -6,9 +6,11 @@
 
 use crate::config::{ControllerKind, SpeedSource, Test1Config};
 use crate::error::{EngineError, Result};
-use crate::metrics::{SpeedMetrics, SpeedTracker, WindowAcc, WindowMetrics};
+use crate::metrics::{ObserverAcc, ObserverMetrics, SpeedMetrics, SpeedTracker, WindowAcc, WindowMetrics};
+use crate::noise::Gaussian;
 use crate::trace::{Signal, Trace, sig};
 use dtc::{ControllerModel, DriveController, DriveInputs, DriveSettings, HysteresisTable};
+use observer::Mras;
 use pmsm::{AlphaBeta, Machine, MachineState, SwitchState, rk4_step};
 use serde::Serialize;
 
@@ -37,6 +39,8 @@ pub const SIGNALS: &[Signal] = &[
     sig("i_d_a", "A", "/motor"),
     sig("i_q_a", "A", "/motor"),
     sig("theta_elec_rad", "rad", "/motor"),
+    sig("speed_est_rad_s", "rad/s", "/observer"),
+    sig("theta_elec_est_rad", "rad", "/observer"),
     sig("s_a", "1", "/inverter"),
     sig("s_b", "1", "/inverter"),
     sig("s_c", "1", "/inverter"),
@@ -64,6 +68,20 @@ pub struct Test1Metrics {
     pub speed: SpeedMetrics,
     /// Window metrics.
     pub windows: Windows,
+    /// MRAS observer errors (the observer runs in every mode; it closes the loop only with
+    /// `speed_source = "mras"`).
+    pub observer: ObserverSummary,
+}
+
+/// Observer errors per window and after start-up (spec §8.2).
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct ObserverSummary {
+    /// Pre-step window.
+    pub pre: ObserverMetrics,
+    /// Post-step window.
+    pub post: ObserverMetrics,
+    /// max |Ω̂ − Ω| over [0.05 s, t_end) [rad/s].
+    pub speed_error_max_after_50ms_rad_s: f64,
 }
 
 /// The two steady-state windows.
@@ -81,6 +99,8 @@ pub struct Test1Sim {
     machine: Machine,
     x: MachineState,
     ctrl: DriveController<f64, HysteresisTable<f64>>,
+    mras: Mras<f64>,
+    noise: Gaussian,
     k: u64,
     n_end: u64,
     k_load_step: u64,
@@ -95,6 +115,9 @@ pub struct Test1Sim {
     pre: WindowAcc,
     post: WindowAcc,
     speed: SpeedTracker,
+    obs_pre: ObserverAcc,
+    obs_post: ObserverAcc,
+    obs_max_after_50ms: f64,
     i_limit: f64,
 }
 
@@ -130,10 +153,13 @@ impl Test1Sim {
         let h = ts / c.n_sub as f64;
         let s = &cfg.scenario;
         let ramp_end = ramp_end_time(&s.profile, s.speed_ref_rad_s);
+        let mras = Mras::new(cfg.observer.params(&model_params, ts, pmsm::math::wrap_2pi(theta_e0)))?;
         Ok(Self {
             x: machine.initial_state(0.0, s.theta_mech0_rad),
             machine,
             ctrl: DriveController::new(&settings, selector),
+            mras,
+            noise: Gaussian::new(cfg.sensors.seed),
             k: 0,
             n_end: ticks(s.t_end_s, ts),
             k_load_step: ticks(s.load_step_s, ts),
@@ -148,6 +174,9 @@ impl Test1Sim {
             pre: WindowAcc::new(s.window_pre_s[0], s.window_pre_s[1]),
             post: WindowAcc::new(s.window_post_s[0], s.window_post_s[1]),
             speed: SpeedTracker::new(s.speed_ref_rad_s, ticks(s.load_step_s, ts) as f64 * ts, ramp_end, h),
+            obs_pre: ObserverAcc::default(),
+            obs_post: ObserverAcc::default(),
+            obs_max_after_50ms: 0.0,
             i_limit: 20.0 * cfg.motor.i_max_a,
             cfg,
         })
@@ -211,11 +240,35 @@ impl Test1Sim {
         let t = k as f64 * self.ts;
         let o = self.machine.outputs(&self.x);
         let (speed_ref, accel_ref) = self.speed_ref_at(t);
+        // 1. Sample i(k), with the optional seeded sensor noise on phases a and b (i_c = −i_a − i_b).
+        let sigma = self.cfg.sensors.current_noise_std_a;
+        let i_meas = if sigma > 0.0 {
+            let abc = o.i_ab.to_abc();
+            let (na, nb) = (sigma * self.noise.sample(), sigma * self.noise.sample());
+            let (a, b) = (abc.a + na, abc.b + nb);
+            pmsm::Abc { a, b, c: -a - b }.to_alpha_beta()
+        } else {
+            o.i_ab
+        };
+        // 3. MRAS update with v(k−1) (order with the estimator is immaterial: neither uses the other).
+        let est = self.mras.update(i_meas, self.v_prev);
+        let e_speed = est.speed_mech - o.speed_mech;
+        let e_theta = pmsm::math::wrap_pi(est.theta_elec - o.theta_elec);
+        if self.pre.contains(t) {
+            self.obs_pre.push(e_speed, e_theta);
+        }
+        if self.post.contains(t) {
+            self.obs_post.push(e_speed, e_theta);
+        }
+        if t >= 0.05 {
+            self.obs_max_after_50ms = self.obs_max_after_50ms.max(e_speed.abs());
+        }
         let (theta, speed) = match self.cfg.control.speed_source {
             SpeedSource::Encoder => (o.theta_elec, o.speed_mech),
+            SpeedSource::Mras => (est.theta_elec, est.speed_mech),
         };
         let inp = DriveInputs {
-            i_ab: o.i_ab,
+            i_ab: i_meas,
             v_prev: self.v_prev,
             theta_elec: theta,
             speed_mech: speed,
@@ -257,6 +310,8 @@ impl Test1Sim {
             o.i_dq.d,
             o.i_dq.q,
             o.theta_elec,
+            est.speed_mech,
+            est.theta_elec,
             s_now.a() as u8 as f64,
             s_now.b() as u8 as f64,
             s_now.c() as u8 as f64,
@@ -354,6 +409,11 @@ impl Test1Sim {
             trace_sha256: self.trace.digest(),
             speed: self.speed.summary(),
             windows: Windows { pre: self.pre.summary(), post: self.post.summary() },
+            observer: ObserverSummary {
+                pre: self.obs_pre.summary(),
+                post: self.obs_post.summary(),
+                speed_error_max_after_50ms_rad_s: self.obs_max_after_50ms,
+            },
         }
     }
 

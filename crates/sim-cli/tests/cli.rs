@@ -95,7 +95,7 @@ fn test1_writes_metrics_trace_and_mcap() {
         last_t = last_t.max(msg.log_time);
         *topics.entry(msg.channel.topic.clone()).or_insert(0) += 1;
     }
-    assert_eq!(topics.keys().collect::<Vec<_>>(), ["/control", "/inverter", "/motor"]);
+    assert_eq!(topics.keys().collect::<Vec<_>>(), ["/control", "/inverter", "/motor", "/observer"]);
     assert!(topics.values().all(|n| *n == 500));
     assert_eq!(last_t, 499 * 10 * 20_000);
 }
