@@ -37,6 +37,7 @@ fn test1_writes_metrics_trace_and_mcap() {
         [
             "control_period_s",
             "controller",
+            "observer",
             "scenario",
             "speed",
             "speed_source",
