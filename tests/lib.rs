@@ -2,5 +2,6 @@
 //! determinism and input validation.
 
 mod open_loop_reference;
+mod robustness;
 mod test1_acceptance;
 mod validation;

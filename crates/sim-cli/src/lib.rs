@@ -12,6 +12,7 @@ pub mod metrics;
 pub mod noise;
 pub mod open_loop;
 pub mod output;
+pub mod robustness;
 pub mod scenario;
 pub mod test1;
 pub mod trace;

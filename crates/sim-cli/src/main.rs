@@ -46,6 +46,13 @@ enum Cmd {
         #[command(flatten)]
         common: Common,
     },
+    /// Robustness suite: Test 1 with the controller's model wrong (R_s, Φ_f, L_q, L_d) and with
+    /// current-sensor noise, for {encoder, mras} × {pure, hybrid}. Writes robustness.json and
+    /// robustness.md into --out (default out/robustness).
+    Robustness {
+        #[command(flatten)]
+        common: Common,
+    },
     /// Drives the plant at a fixed mechanical speed with constant dq voltage from zero current and
     /// writes DIR/open_loop.csv (t_s,id_a,iq_a,torque_nm) every --dt seconds from 0 to --t-end.
     OpenLoop {
@@ -155,6 +162,34 @@ fn run(cli: Cli) -> Result<(), EngineError> {
             }
             println!("  outputs in {}", out.display());
             println!("trace_sha256 {}", m.trace_sha256);
+        }
+        Cmd::Robustness { common } => {
+            let cfg: Test1Config = read_config(&common, &[])?;
+            if common.print_config {
+                cfg.validate()?;
+                print!("{}", config::to_toml(&cfg));
+                return Ok(());
+            }
+            let out = common.out.unwrap_or_else(|| PathBuf::from("out/robustness"));
+            let results = evtraction::robustness::run(&cfg, |i, n, r| {
+                eprintln!(
+                    "[{i:>2}/{n}] {:?} {:<6} {:<12} {}",
+                    r.speed_source,
+                    r.flux_estimator,
+                    r.perturbation.label,
+                    if r.held { "held" } else { "LOST" }
+                );
+            })?;
+            std::fs::create_dir_all(&out)?;
+            output::write_json(&out.join("robustness.json"), &results)?;
+            let md = evtraction::robustness::markdown(&results);
+            std::fs::write(out.join("robustness.md"), &md)?;
+            let held = results.iter().filter(|r| r.held).count();
+            println!(
+                "robustness: {held}/{} cases held; table in {}",
+                results.len(),
+                out.join("robustness.md").display()
+            );
         }
         Cmd::OpenLoop { speed_mech, vd, vq, t_end, dt, motor, out } => {
             let motor = pmsm::MotorParams::preset(&motor)
