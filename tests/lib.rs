@@ -1,7 +1,9 @@
 //! Integration tests: physics against exact solutions and reference data, Test 1 acceptance,
 //! determinism and input validation.
 
+mod dtnc;
 mod open_loop_reference;
 mod robustness;
 mod test1_acceptance;
+mod test2;
 mod validation;

@@ -19,7 +19,9 @@ const LOST: [(&str, &str, &str); 9] = [
 
 #[test]
 fn robustness_outcomes_are_pinned() {
-    let results = robustness::run(&Test1Config::default(), |_, _, _| {}).unwrap();
+    let mut base = Test1Config::default();
+    base.control.controller = evtraction::config::ControllerKind::Dtc;
+    let results = robustness::run(&base, |_, _, _| {}).unwrap();
     assert_eq!(results.len(), 52);
     let mut lost: Vec<(&str, &str, &str)> = results
         .iter()

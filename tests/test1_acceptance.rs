@@ -1,8 +1,16 @@
 //! Test 1 (encoder, conventional DTC) against the physics of spec motor-control §8.
 
 use dtc::{ControllerModel, Mtpa};
-use evtraction::config::Test1Config;
+use evtraction::config::{ControllerKind, SpeedSource, Test1Config};
 use evtraction::test1;
+
+/// Conventional DTC with the encoder (the default is the paper's DTNC + MRAS).
+fn dtc_encoder() -> Test1Config {
+    let mut c = Test1Config::default();
+    c.control.controller = ControllerKind::Dtc;
+    c.control.speed_source = SpeedSource::Encoder;
+    c
+}
 
 fn check_window(w: &evtraction::metrics::WindowMetrics, load: f64, cfg: &Test1Config) {
     let target = cfg.scenario.speed_ref_rad_s;
@@ -25,7 +33,7 @@ fn check_window(w: &evtraction::metrics::WindowMetrics, load: f64, cfg: &Test1Co
 
 #[test]
 fn test1_encoder_dtc_meets_acceptance() {
-    let cfg = Test1Config::default();
+    let cfg = dtc_encoder();
     let (m, trace) = test1::run(cfg).unwrap();
     check_window(&m.windows.pre, 15.0, &cfg);
     check_window(&m.windows.post, 20.0, &cfg);
@@ -49,7 +57,7 @@ fn test1_encoder_dtc_meets_acceptance() {
 
 #[test]
 fn same_config_same_digest_and_changed_config_changes_it() {
-    let mut cfg = Test1Config::default();
+    let mut cfg = dtc_encoder();
     cfg.scenario.t_end_s = 0.05;
     cfg.scenario.window_pre_s = [0.02, 0.03];
     cfg.scenario.window_post_s = [0.04, 0.05];
@@ -64,7 +72,7 @@ fn same_config_same_digest_and_changed_config_changes_it() {
 #[test]
 fn golden_digest_of_a_short_run() {
     // Guards bit-exactness (libm, operation order). A change that moves it must say why.
-    let mut cfg = Test1Config::default();
+    let mut cfg = dtc_encoder();
     cfg.scenario.t_end_s = 0.02;
     cfg.scenario.window_pre_s = [0.0, 0.01];
     cfg.scenario.window_post_s = [0.01, 0.02];
@@ -76,8 +84,8 @@ const GOLDEN_SHORT: &str = "2866b090659b95424360b880bbecebc6eb06f77c807afe65c036
 
 #[test]
 fn test1_sensorless_mras_meets_acceptance_and_is_close_to_encoder() {
-    let mut cfg = Test1Config::default();
-    cfg.control.speed_source = evtraction::config::SpeedSource::Mras;
+    let mut cfg = dtc_encoder();
+    cfg.control.speed_source = SpeedSource::Mras;
     let (m, _) = test1::run(cfg).unwrap();
     check_window(&m.windows.pre, 15.0, &cfg);
     check_window(&m.windows.post, 20.0, &cfg);
@@ -85,7 +93,7 @@ fn test1_sensorless_mras_meets_acceptance_and_is_close_to_encoder() {
         assert!(o.speed_error_rms_rad_s < 1.0, "{o:?}");
         assert!(o.angle_error_max_rad < 0.01, "{o:?}");
     }
-    let (e, _) = test1::run(Test1Config::default()).unwrap();
+    let (e, _) = test1::run(dtc_encoder()).unwrap();
     for (a, b) in [(&m.windows.pre, &e.windows.pre), (&m.windows.post, &e.windows.post)] {
         assert!((a.torque_mean_nm - b.torque_mean_nm).abs() < 0.05);
         assert!((a.flux_mean_wb - b.flux_mean_wb).abs() < 1e-4);

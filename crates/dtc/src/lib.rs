@@ -18,6 +18,7 @@
 extern crate std;
 
 pub mod controller;
+pub mod dtnc;
 pub mod flux_estimator;
 pub mod hysteresis;
 pub mod mtpa;

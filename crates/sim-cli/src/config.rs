@@ -13,8 +13,25 @@ use serde::{Deserialize, Serialize, de::DeserializeOwned};
 #[serde(rename_all = "snake_case")]
 pub enum ControllerKind {
     /// Conventional DTC: hysteresis comparators + switching table (spec §3).
-    #[default]
     Dtc,
+    /// DTNC: an MLP replaces comparators and table, outputs thresholded at 0.5 (spec §7.1).
+    /// Default: the paper's configuration is DTNC (raw angle) + MRAS + SMC.
+    #[default]
+    Dtnc,
+    /// The MLP's three outputs clamped to [0, 1] as per-leg duty cycles of a centre-aligned PWM
+    /// inside the control period (spec §7.4(3)).
+    AnnPwm,
+}
+
+/// Which committed network drives `dtnc`/`ann_pwm` when no weights file is given.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum DtncModel {
+    /// `models/dtnc-raw.json`: inputs (e_T, e_ψ, θ_s), 3-10-10-3 (the paper's network). Default.
+    #[default]
+    Raw,
+    /// `models/dtnc-sincos.json`: inputs (e_T, e_ψ, sin θ_s, cos θ_s), 4-10-10-3.
+    SinCos,
 }
 
 /// Where the speed loop (and the `Hybrid` estimator) gets speed and angle.
@@ -22,9 +39,10 @@ pub enum ControllerKind {
 #[serde(rename_all = "snake_case")]
 pub enum SpeedSource {
     /// Ideal encoder: true speed and angle.
-    #[default]
     Encoder,
-    /// Sensorless: the MRAS observer's estimated speed and angle (spec §5).
+    /// Sensorless: the MRAS observer's estimated speed and angle (spec §5). Default (the paper's
+    /// Test 1 is sensorless).
+    #[default]
     Mras,
 }
 
@@ -120,10 +138,12 @@ impl Default for ModelScale {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ControlConfig {
-    /// Switching controller. Default `dtc`.
+    /// Switching controller: `dtc`, `dtnc` (default) or `ann_pwm`.
     pub controller: ControllerKind,
-    /// Speed/angle source. Default `encoder`.
+    /// Speed/angle source: `encoder` or `mras` (default).
     pub speed_source: SpeedSource,
+    /// Committed network for `dtnc`/`ann_pwm` (a `--model FILE` replaces it). Default `raw`.
+    pub dtnc_model: DtncModel,
     /// Control period T_s [s], 0 < T_s ≤ 1e-3. Default 20e-6.
     pub control_period_s: f64,
     /// RK4 sub-steps per control period N_sub. Default 4.
@@ -151,8 +171,9 @@ pub struct ControlConfig {
 impl Default for ControlConfig {
     fn default() -> Self {
         Self {
-            controller: ControllerKind::Dtc,
-            speed_source: SpeedSource::Encoder,
+            controller: ControllerKind::Dtnc,
+            speed_source: SpeedSource::Mras,
+            dtnc_model: DtncModel::Raw,
             control_period_s: 20e-6,
             n_sub: 4,
             speed_divider: 5,

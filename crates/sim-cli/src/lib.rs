@@ -6,15 +6,21 @@
 //! this library: they hold no physics.
 #![warn(missing_docs)]
 
+pub mod compare;
 pub mod config;
+pub mod dataset;
 pub mod error;
 pub mod metrics;
+pub mod mmsi;
+pub mod models;
 pub mod noise;
 pub mod open_loop;
 pub mod output;
 pub mod robustness;
 pub mod scenario;
 pub mod test1;
+pub mod test2;
 pub mod trace;
+pub mod training;
 
 pub use error::{EngineError, Result};

@@ -43,6 +43,20 @@ enum Cmd {
         /// Speed and angle source for the control loops (overrides control.speed_source).
         #[arg(long, value_enum)]
         speed_source: Option<SpeedSourceArg>,
+        /// Weights document for dtnc/ann_pwm (default: the committed model named by
+        /// control.dtnc_model, i.e. models/dtnc-raw.json).
+        #[arg(long, value_name = "FILE.json")]
+        model: Option<PathBuf>,
+        #[command(flatten)]
+        common: Common,
+    },
+    /// Test 2 (spec vehicle §6.2/§6.3): four in-wheel motors on two shared inverters (master–slave
+    /// DTC), electric differential, right then left turn, 24 s. Writes metrics.json, trace.csv and
+    /// trace.mcap into --out (default out/test2).
+    Test2 {
+        /// Scenario variant (overrides scenario.variant): paper (from rest, 2 m/s) or hs (20 m/s).
+        #[arg(long, value_enum)]
+        variant: Option<Test2VariantArg>,
         #[command(flatten)]
         common: Common,
     },
@@ -50,8 +64,42 @@ enum Cmd {
     /// current-sensor noise, for {encoder, mras} × {pure, hybrid}. Writes robustness.json and
     /// robustness.md into --out (default out/robustness).
     Robustness {
+        /// Switching controller of every case.
+        #[arg(long, value_enum, default_value = "dtc")]
+        controller: ControllerArg,
         #[command(flatten)]
         common: Common,
+    },
+    /// Conventional DTC vs DTNC (raw, sincos) vs AnnPwm on Test 1 at equal control period, then DTC
+    /// re-tuned (both hysteresis bands scaled) to the raw DTNC's switching frequency (spec §7.3).
+    /// Writes compare.json and compare.md into --out (default out/compare).
+    CompareDtc {
+        #[command(flatten)]
+        common: Common,
+    },
+    /// Trains the DTNC network (spec §7): generates the data set from conventional-DTC runs
+    /// (Classic zero vectors, sensored), balances it per (sector, c_ψ, c_T) cell, trains the MLP by
+    /// Levenberg–Marquardt with a validation early stop, and writes the weights document to --out
+    /// plus a report (`<out>.report.json`). Progress (epoch, MSE, μ) goes to stderr.
+    TrainDtnc {
+        /// Angle encoding: raw (3-10-10-3, the paper's) or sincos (4-10-10-3).
+        #[arg(long, value_enum, default_value = "raw")]
+        encoding: EncodingArg,
+        /// Weights file to write (default models/dtnc-<encoding>.json).
+        #[arg(long, value_name = "FILE")]
+        out: Option<PathBuf>,
+        /// Maximum epochs (trainlm default 1000).
+        #[arg(long, default_value_t = 1000)]
+        epochs: u32,
+        /// PRNG seed of the initialisation.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// At most this many samples per (sector, c_ψ, c_T) cell.
+        #[arg(long, default_value_t = 2000)]
+        max_per_cell: usize,
+        /// TOML config of the machine and bands the data come from (Test 1 format).
+        #[arg(long, value_name = "FILE.toml")]
+        config: Option<PathBuf>,
     },
     /// Drives the plant at a fixed mechanical speed with constant dq voltage from zero current and
     /// writes DIR/open_loop.csv (t_s,id_a,iq_a,torque_nm) every --dt seconds from 0 to --t-end.
@@ -81,15 +129,37 @@ enum Cmd {
 }
 
 #[derive(Clone, Copy, clap::ValueEnum)]
+enum Test2VariantArg {
+    /// `test2.paper`: from rest to 2.0 m/s, peak 0.05 rad, kinematic ED.
+    Paper,
+    /// `test2.hs`: flying start at 20 m/s, peak 0.02 rad, steady-state-yaw ED.
+    Hs,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
 enum ControllerArg {
     /// Conventional DTC (hysteresis + table).
     Dtc,
+    /// DTNC: the MLP replaces hysteresis and table (default).
+    Dtnc,
+    /// MLP outputs as per-leg PWM duty cycles.
+    AnnPwm,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum EncodingArg {
+    /// Inputs (e_T, e_ψ, θ_s).
+    Raw,
+    /// Inputs (e_T, e_ψ, sin θ_s, cos θ_s).
+    Sincos,
 }
 
 #[derive(Clone, Copy, clap::ValueEnum)]
 enum SpeedSourceArg {
     /// True speed and angle (ideal encoder).
     Encoder,
+    /// Sensorless: MRAS estimates (default).
+    Mras,
 }
 
 fn read_config<C: serde::Serialize + serde::de::DeserializeOwned + Default>(
@@ -110,17 +180,20 @@ fn read_config<C: serde::Serialize + serde::de::DeserializeOwned + Default>(
 
 fn run(cli: Cli) -> Result<(), EngineError> {
     match cli.cmd {
-        Cmd::Test1 { controller, speed_source, common } => {
+        Cmd::Test1 { controller, speed_source, model, common } => {
             let mut extra = Vec::new();
             if let Some(c) = controller {
                 let v = match c {
                     ControllerArg::Dtc => ControllerKind::Dtc,
+                    ControllerArg::Dtnc => ControllerKind::Dtnc,
+                    ControllerArg::AnnPwm => ControllerKind::AnnPwm,
                 };
                 extra.push(("control.controller".into(), toml::Value::try_from(v).expect("enum")));
             }
             if let Some(s) = speed_source {
                 let v = match s {
                     SpeedSourceArg::Encoder => SpeedSource::Encoder,
+                    SpeedSourceArg::Mras => SpeedSource::Mras,
                 };
                 extra.push(("control.speed_source".into(), toml::Value::try_from(v).expect("enum")));
             }
@@ -131,7 +204,14 @@ fn run(cli: Cli) -> Result<(), EngineError> {
                 return Ok(());
             }
             let out = common.out.unwrap_or_else(|| PathBuf::from("out/test1"));
-            let (m, trace) = test1::run(cfg)?;
+            let net = match &model {
+                Some(p) => Some(evtraction::models::parse(
+                    &std::fs::read_to_string(p)
+                        .map_err(|e| EngineError::Parse(format!("cannot read {}: {e}", p.display())))?,
+                )?),
+                None => None,
+            };
+            let (m, trace) = test1::run_with_network(cfg, net)?;
             output::write_all(&out, &m, &trace, "evtraction.test1.")?;
             let (pre, post) = (&m.windows.pre, &m.windows.post);
             println!(
@@ -163,8 +243,15 @@ fn run(cli: Cli) -> Result<(), EngineError> {
             println!("  outputs in {}", out.display());
             println!("trace_sha256 {}", m.trace_sha256);
         }
-        Cmd::Robustness { common } => {
-            let cfg: Test1Config = read_config(&common, &[])?;
+        Cmd::Test2 { variant, common } => run_test2(variant, common)?,
+        Cmd::Robustness { controller, common } => {
+            let c = match controller {
+                ControllerArg::Dtc => ControllerKind::Dtc,
+                ControllerArg::Dtnc => ControllerKind::Dtnc,
+                ControllerArg::AnnPwm => ControllerKind::AnnPwm,
+            };
+            let extra = vec![("control.controller".to_string(), toml::Value::try_from(c).expect("enum"))];
+            let cfg: Test1Config = read_config(&common, &extra)?;
             if common.print_config {
                 cfg.validate()?;
                 print!("{}", config::to_toml(&cfg));
@@ -191,6 +278,69 @@ fn run(cli: Cli) -> Result<(), EngineError> {
                 out.join("robustness.md").display()
             );
         }
+        Cmd::CompareDtc { common } => {
+            let cfg: Test1Config = read_config(&common, &[])?;
+            cfg.validate()?;
+            let out = common.out.unwrap_or_else(|| PathBuf::from("out/compare"));
+            let rows = evtraction::compare::run(&cfg)?;
+            std::fs::create_dir_all(&out)?;
+            output::write_json(&out.join("compare.json"), &rows)?;
+            let md = evtraction::compare::markdown(&rows);
+            std::fs::write(out.join("compare.md"), &md)?;
+            print!("{md}");
+        }
+        Cmd::TrainDtnc { encoding, out, epochs, seed, max_per_cell, config: cfg_path } => {
+            let common = Common { config: cfg_path, set: vec![], out: None, print_config: false };
+            let base: Test1Config = read_config(&common, &[])?;
+            base.validate()?;
+            let (enc, name) = match encoding {
+                EncodingArg::Raw => (config::DtncModel::Raw, "raw"),
+                EncodingArg::Sincos => (config::DtncModel::SinCos, "sincos"),
+            };
+            let out = out.unwrap_or_else(|| PathBuf::from(format!("models/dtnc-{name}.json")));
+            let spec = evtraction::dataset::DatasetSpec { max_per_cell, ..Default::default() };
+            let mut settings = evtraction::training::default_settings(&base);
+            settings.epochs = epochs;
+            settings.seed = seed;
+            eprintln!("generating the data set from conventional-DTC runs ...");
+            let ds = evtraction::dataset::generate(&base, &spec)?;
+            eprintln!(
+                "{} samples logged, {} kept after balancing (digest {})",
+                ds.raw_samples,
+                ds.inputs.len(),
+                &ds.digest[..16]
+            );
+            let t = evtraction::training::train_on(&ds, enc, &settings, &mut |e| {
+                eprintln!(
+                    "epoch {:>4}  mse {:.6e}  val {:.6e}  mu {:.1e}{}",
+                    e.epoch,
+                    e.train_mse,
+                    e.val_mse.unwrap_or(f64::NAN),
+                    e.mu,
+                    if e.accepted { "" } else { "  (rejected)" }
+                );
+            })?;
+            if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
+                std::fs::create_dir_all(dir)?;
+            }
+            std::fs::write(&out, &t.json)?;
+            let rep_path = out.with_extension("report.json");
+            output::write_json(&rep_path, &t.report)?;
+            println!(
+                "train-dtnc {name}: {} epochs ({}), validation bit accuracy {:.4}, state accuracy {:.4} (|θ_s| > 150°: {:.4})",
+                t.report.epochs,
+                t.report.stop,
+                t.report.validation_bit_accuracy,
+                t.report.validation_state_accuracy,
+                t.report.validation_state_accuracy_near_pi
+            );
+            println!(
+                "weights {} (sha256 {}), report {}",
+                out.display(),
+                t.report.content_hash,
+                rep_path.display()
+            );
+        }
         Cmd::OpenLoop { speed_mech, vd, vq, t_end, dt, motor, out } => {
             let motor = pmsm::MotorParams::preset(&motor)
                 .ok_or_else(|| evtraction::error::config_err("motor", format!("unknown preset `{motor}`")))?;
@@ -211,6 +361,85 @@ fn run(cli: Cli) -> Result<(), EngineError> {
             println!("open-loop: {} rows written to {}", rows.len(), path.display());
         }
     }
+    Ok(())
+}
+
+fn run_test2(variant: Option<Test2VariantArg>, common: Common) -> Result<(), EngineError> {
+    use evtraction::test2;
+    let mut extra = Vec::new();
+    if let Some(v) = variant {
+        let name = match v {
+            Test2VariantArg::Paper => "paper",
+            Test2VariantArg::Hs => "hs",
+        };
+        extra.push(("scenario.variant".to_string(), toml::Value::String(name.into())));
+    }
+    let text = match &common.config {
+        Some(p) => std::fs::read_to_string(p)
+            .map_err(|e| EngineError::Parse(format!("cannot read {}: {e}", p.display())))?,
+        None => String::new(),
+    };
+    for s in &common.set {
+        extra.push(config::parse_override(s)?);
+    }
+    let cfg = test2::load_config(&text, &extra)?;
+    if common.print_config {
+        cfg.validate()?;
+        print!("{}", config::to_toml(&cfg));
+        return Ok(());
+    }
+    let out = common.out.unwrap_or_else(|| PathBuf::from("out/test2"));
+    let wall = std::time::Instant::now();
+    let (m, trace) = test2::run(cfg)?;
+    let secs = wall.elapsed().as_secs_f64();
+    output::write_all(&out, &m, &trace, "evtraction.test2.")?;
+    println!(
+        "test2  variant={} speed_source={:?} master={:?}  T_s={} s  {} steps in {:.2} s wall",
+        m.variant, m.speed_source, m.master_selection, m.control_period_s, m.steps, secs
+    );
+    let s = &m.straight;
+    println!(
+        "  straight [{:.1},{:.1}) s: v_x {:.4} m/s (error {:+.2e})  T_em {:.2}/{:.2}/{:.2}/{:.2} N·m",
+        s.t0_s,
+        s.t1_s,
+        s.speed_mean_mps,
+        s.speed_error_mean_mps,
+        s.torque_mean_nm[0],
+        s.torque_mean_nm[1],
+        s.torque_mean_nm[2],
+        s.torque_mean_nm[3]
+    );
+    for t in &m.turns {
+        println!(
+            "  {:5} turn [{:.1},{:.1}) s: r {:+.5} rad/s (linear {:+.5})  a_y {:+.4} m/s²  outer/inner {:.5} (command {:.5})  outer ΔF_z {:+.1} N",
+            t.direction,
+            t.t0_s,
+            t.t1_s,
+            t.yaw_rate_mean_radps,
+            t.yaw_rate_linear_radps,
+            t.lateral_accel_mean_mps2,
+            t.outer_inner_speed_ratio,
+            t.outer_inner_speed_ratio_command,
+            t.outer_load_gain_n
+        );
+    }
+    for i in &m.inverters {
+        println!(
+            "  inverter {:5}: master switches {}  final M{}  slave |ΔΩ| max {:.4} rad/s (after 1 s {:.4})  DC energy {:.1} J",
+            i.side,
+            i.master_switches,
+            i.master_final,
+            i.slave_speed_diff_max_rad_s,
+            i.slave_speed_diff_max_after_1s_rad_s,
+            i.dc_energy_j
+        );
+    }
+    println!(
+        "  friction use max {:.4}  ΣF_z error max {:.1e}  energy residual {:.2e} (relative)",
+        m.friction_utilisation_max, m.sum_fz_rel_error_max, m.energy_balance_residual_rel
+    );
+    println!("  outputs in {}", out.display());
+    println!("trace_sha256 {}", m.trace_sha256);
     Ok(())
 }
 

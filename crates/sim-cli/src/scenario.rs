@@ -6,7 +6,7 @@ use crate::trace::{Trace, sig};
 use crate::{open_loop, test1};
 
 /// Names accepted by [`run`].
-pub const SCENARIOS: &[&str] = &["test1", "open-loop"];
+pub const SCENARIOS: &[&str] = &["test1", "test2", "open-loop"];
 
 /// What any scenario returns.
 pub struct RunOutput {
@@ -28,6 +28,11 @@ pub fn effective_config(name: &str, toml_text: &str, overrides: &[(String, toml:
             c.validate()?;
             Ok(config::to_toml(&c))
         }
+        "test2" => {
+            let c = crate::test2::load_config(toml_text, overrides)?;
+            c.validate()?;
+            Ok(config::to_toml(&c))
+        }
         "open-loop" => {
             let c: open_loop::OpenLoopConfig = config::load_toml(toml_text, overrides)?;
             c.validate()?;
@@ -43,6 +48,17 @@ pub fn run(name: &str, toml_text: &str, overrides: &[(String, toml::Value)]) -> 
         "test1" => {
             let c: Test1Config = config::load_toml(toml_text, overrides)?;
             let (m, trace) = test1::run(c)?;
+            let digest = m.trace_sha256.clone();
+            Ok(RunOutput {
+                scenario: name.into(),
+                metrics: serde_json::to_value(&m).expect("metrics serialise"),
+                trace,
+                digest,
+            })
+        }
+        "test2" => {
+            let c = crate::test2::load_config(toml_text, overrides)?;
+            let (m, trace) = crate::test2::run(c)?;
             let digest = m.trace_sha256.clone();
             Ok(RunOutput {
                 scenario: name.into(),

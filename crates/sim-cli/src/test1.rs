@@ -9,7 +9,8 @@ use crate::error::{EngineError, Result};
 use crate::metrics::{ObserverAcc, ObserverMetrics, SpeedMetrics, SpeedTracker, WindowAcc, WindowMetrics};
 use crate::noise::Gaussian;
 use crate::trace::{Signal, Trace, sig};
-use dtc::{ControllerModel, DriveController, DriveInputs, DriveSettings, HysteresisTable};
+use dtc::dtnc::{NeuralSelector, Selector};
+use dtc::{ControllerModel, DriveController, DriveInputs, DriveOutput, DriveSettings, HysteresisTable};
 use observer::Mras;
 use pmsm::{AlphaBeta, Machine, MachineState, SwitchState, rk4_step};
 use serde::Serialize;
@@ -98,7 +99,8 @@ pub struct Test1Sim {
     cfg: Test1Config,
     machine: Machine,
     x: MachineState,
-    ctrl: DriveController<f64, HysteresisTable<f64>>,
+    ctrl: DriveController<f64, Selector<f64>>,
+    last_out: DriveOutput<f64>,
     mras: Mras<f64>,
     noise: Gaussian,
     k: u64,
@@ -128,8 +130,14 @@ fn ticks(t: f64, period: f64) -> u64 {
 }
 
 impl Test1Sim {
-    /// Validates the config and builds the simulation at t = 0.
+    /// Validates the config and builds the simulation at t = 0 (networks: the committed ones).
     pub fn new(cfg: Test1Config) -> Result<Self> {
+        Self::with_network(cfg, None)
+    }
+
+    /// As [`Self::new`], with the weights for `dtnc`/`ann_pwm` given (e.g. from `--model FILE` or
+    /// trained elsewhere); `None` takes the committed model named by `control.dtnc_model`.
+    pub fn with_network(cfg: Test1Config, net: Option<nn::AnyMlp<f64>>) -> Result<Self> {
         cfg.validate()?;
         let machine = Machine::new(cfg.motor, cfg.mechanics)?;
         let c = &cfg.control;
@@ -147,7 +155,16 @@ impl Test1Sim {
             theta_elec0: pmsm::math::wrap_2pi(theta_e0),
         };
         let selector = match c.controller {
-            ControllerKind::Dtc => HysteresisTable::new(c.flux_band_wb, c.torque_band_nm, c.zero_vector),
+            ControllerKind::Dtc => {
+                Selector::Table(HysteresisTable::new(c.flux_band_wb, c.torque_band_nm, c.zero_vector))
+            }
+            ControllerKind::Dtnc | ControllerKind::AnnPwm => {
+                let net = match net {
+                    Some(n) => n,
+                    None => crate::models::committed(c.dtnc_model)?,
+                };
+                Selector::Neural(NeuralSelector::new(net))
+            }
         };
         let ts = c.control_period_s;
         let h = ts / c.n_sub as f64;
@@ -158,6 +175,7 @@ impl Test1Sim {
             x: machine.initial_state(0.0, s.theta_mech0_rad),
             machine,
             ctrl: DriveController::new(&settings, selector),
+            last_out: DriveOutput::default(),
             mras,
             noise: Gaussian::new(cfg.sensors.seed),
             k: 0,
@@ -214,6 +232,15 @@ impl Test1Sim {
     pub fn set_load_torque(&mut self, t: Option<f64>) {
         self.load_override = t;
     }
+    /// The controller's last decision (errors, references, estimate) — the DTNC data set logs it.
+    pub fn last_decision(&self) -> &DriveOutput<f64> {
+        &self.last_out
+    }
+    /// Comparator states (c_ψ, c_T) of the conventional table, if in use.
+    pub fn comparator_states(&self) -> Option<(u8, i8)> {
+        self.ctrl.selector().comparator_states()
+    }
+
     /// The trace so far.
     pub fn trace(&self) -> &Trace {
         &self.trace
@@ -277,13 +304,25 @@ impl Test1Sim {
             speed_elec: self.machine.motor.p() * speed,
         };
         let out = self.ctrl.update(&inp);
+        self.last_out = out;
         let s_now = if self.cfg.control.delay_one_sample {
             core::mem::replace(&mut self.s_pending, out.switch)
         } else {
             out.switch
         };
         let v_dc = self.cfg.inverter.v_dc_v;
-        let v = s_now.voltage(v_dc);
+        let duties = match self.cfg.control.controller {
+            ControllerKind::AnnPwm => self.ctrl.selector().duties(),
+            _ => None,
+        };
+        // Voltage over the period: the switch state's, or the period average of the PWM legs.
+        let v = match duties {
+            Some(d) => AlphaBeta::new(
+                v_dc / 3.0 * (2.0 * d[0] - d[1] - d[2]),
+                v_dc * (1.0 / 1.732_050_807_568_877_2) * (d[1] - d[2]),
+            ),
+            None => s_now.voltage(v_dc),
+        };
         let load = self.load_at(k);
         let i_abc = o.i_ab.to_abc();
         let row = [
@@ -312,16 +351,20 @@ impl Test1Sim {
             o.theta_elec,
             est.speed_mech,
             est.theta_elec,
-            s_now.a() as u8 as f64,
-            s_now.b() as u8 as f64,
-            s_now.c() as u8 as f64,
+            duties.map_or(s_now.a() as u8 as f64, |d| d[0]),
+            duties.map_or(s_now.b() as u8 as f64, |d| d[1]),
+            duties.map_or(s_now.c() as u8 as f64, |d| d[2]),
             v.alpha,
             v.beta,
-            s_now.dc_current(i_abc),
+            duties.map_or(s_now.dc_current(i_abc), |d| d[0] * i_abc.a + d[1] * i_abc.b + d[2] * i_abc.c),
         ];
         self.trace.record(k * (self.ts * 1e9 + 0.5) as u64, &row);
-        // Leg changes at this control instant count in the window that contains it.
-        let changes = self.s_prev.leg_changes(s_now) as u64;
+        // Leg changes at this control instant count in the window that contains it; a PWM leg with
+        // 0 < d < 1 changes twice per period.
+        let changes = match duties {
+            Some(d) => d.iter().filter(|&&x| x > 0.0 && x < 1.0).count() as u64 * 2,
+            None => self.s_prev.leg_changes(s_now) as u64,
+        };
         for w in [&mut self.pre, &mut self.post] {
             if w.contains(t) {
                 w.leg_changes += changes;
@@ -333,7 +376,12 @@ impl Test1Sim {
         for j in 0..n_sub {
             let n = k * n_sub + j;
             let t0 = n as f64 * self.h;
-            self.x = rk4_step(&self.x, t0, self.h, |_, s| m.derivative(s, v, load));
+            match duties {
+                None => self.x = rk4_step(&self.x, t0, self.h, |_, s| m.derivative(s, v, load)),
+                Some(d) => {
+                    self.x = pwm_substep(&m, &self.x, d, v_dc, j as f64 * self.h, self.h, self.ts, load)
+                }
+            }
             let t1 = (n + 1) as f64 * self.h;
             self.on_substep(t1);
         }
@@ -424,6 +472,46 @@ impl Test1Sim {
     }
 }
 
+/// One plant sub-step [τ₀, τ₀ + h] of a period with centre-aligned PWM legs (leg x high for
+/// τ ∈ [T_s(1 − d_x)/2, T_s(1 + d_x)/2)): RK4 is split at every switching instant inside the
+/// sub-step, so piecewise-constant voltage segments are integrated exactly (spec §7.4(3)).
+#[allow(clippy::too_many_arguments)]
+fn pwm_substep(
+    m: &Machine,
+    x: &MachineState,
+    d: [f64; 3],
+    v_dc: f64,
+    tau0: f64,
+    h: f64,
+    ts: f64,
+    load: f64,
+) -> MachineState {
+    let tau1 = tau0 + h;
+    let mut cuts = [tau1; 8];
+    let mut n = 0;
+    for dx in d {
+        for e in [0.5 * ts * (1.0 - dx), 0.5 * ts * (1.0 + dx)] {
+            if e > tau0 && e < tau1 {
+                cuts[n] = e;
+                n += 1;
+            }
+        }
+    }
+    cuts[..n].sort_by(|a, b| a.total_cmp(b));
+    let mut x = *x;
+    let mut a = tau0;
+    for &b in cuts[..n].iter().chain(core::iter::once(&tau1)) {
+        if b > a {
+            let mid = 0.5 * (a + b);
+            let on = |dx: f64| mid >= 0.5 * ts * (1.0 - dx) && mid < 0.5 * ts * (1.0 + dx);
+            let v = SwitchState::from_legs(on(d[0]), on(d[1]), on(d[2])).voltage(v_dc);
+            x = rk4_step(&x, a, b - a, |_, s| m.derivative(s, v, load));
+        }
+        a = b;
+    }
+    x
+}
+
 /// Time at which the reference profile reaches its target [s].
 pub fn ramp_end_time(p: &dtc::SpeedProfile, target: f64) -> f64 {
     let w = target.abs();
@@ -440,7 +528,53 @@ pub fn ramp_end_time(p: &dtc::SpeedProfile, target: f64) -> f64 {
 
 /// Runs Test 1 to the end.
 pub fn run(cfg: Test1Config) -> Result<(Test1Metrics, Trace)> {
-    let mut sim = Test1Sim::new(cfg)?;
+    run_with_network(cfg, None)
+}
+
+/// Runs Test 1 to the end with given DTNC weights.
+pub fn run_with_network(cfg: Test1Config, net: Option<nn::AnyMlp<f64>>) -> Result<(Test1Metrics, Trace)> {
+    let mut sim = Test1Sim::with_network(cfg, net)?;
     sim.run_to_end()?;
     Ok(sim.finish())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use pmsm::{MechParams, MotorParams};
+
+    #[test]
+    fn pwm_substeps_split_exactly_at_the_switching_instants() {
+        let m = Machine::new(MotorParams::default(), MechParams::default()).unwrap();
+        let x0 = m.initial_state(300.0, 0.2);
+        let (ts, h, vdc) = (20e-6, 5e-6, 400.0);
+        let step = |x: MachineState, s: SwitchState, dt: f64| {
+            rk4_step(&x, 0.0, dt, |_, y| m.derivative(y, s.voltage(vdc), 3.0))
+        };
+        // d_a = 0.3: leg a high on [0.35 T_s, 0.65 T_s) = [7 µs, 13 µs): cuts inside sub-steps 1 and 2.
+        let d = [0.3, 0.0, 0.0];
+        let mut x = x0;
+        for j in 0..4 {
+            x = pwm_substep(&m, &x, d, vdc, j as f64 * h, h, ts, 3.0);
+        }
+        let mut y = step(x0, SwitchState::V0, h);
+        y = step(y, SwitchState::V0, 2e-6);
+        y = step(y, SwitchState::V1, 3e-6);
+        y = step(y, SwitchState::V1, 3e-6);
+        y = step(y, SwitchState::V0, 2e-6);
+        y = step(y, SwitchState::V0, h);
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * (1.0 + b.abs());
+        assert!(
+            close(x.psi.d, y.psi.d) && close(x.psi.q, y.psi.q) && close(x.speed_mech, y.speed_mech),
+            "{x:?} {y:?}"
+        );
+        // Full duty on one leg is the plain active vector.
+        let mut x = x0;
+        let mut z = x0;
+        for j in 0..4 {
+            x = pwm_substep(&m, &x, [1.0, 1.0, 0.0], vdc, j as f64 * h, h, ts, 3.0);
+            z = step(z, SwitchState::V2, h);
+        }
+        assert_eq!(x, z);
+    }
 }
