@@ -4,6 +4,7 @@
 mod dtnc;
 mod open_loop_reference;
 mod robustness;
+mod sweep;
 mod test1_acceptance;
 mod test2;
 mod validation;

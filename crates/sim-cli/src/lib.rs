@@ -18,6 +18,7 @@ pub mod open_loop;
 pub mod output;
 pub mod robustness;
 pub mod scenario;
+pub mod sweep;
 pub mod test1;
 pub mod test2;
 pub mod trace;

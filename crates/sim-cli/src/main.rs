@@ -77,6 +77,20 @@ enum Cmd {
         #[command(flatten)]
         common: Common,
     },
+    /// Runs a grid of scenario variants across threads: SWEEP.toml has `scenario = "test1"`, an
+    /// optional `[base]` config and a `[grid]` of dotted keys → value lists. Writes sweep.json and
+    /// sweep.csv into --out (default out/sweep); results do not depend on --threads.
+    Sweep {
+        /// The sweep file.
+        #[arg(long, value_name = "SWEEP.toml")]
+        config: PathBuf,
+        /// Worker threads (0 = all cores).
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+        /// Output directory.
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+    },
     /// Trains the DTNC network (spec §7): generates the data set from conventional-DTC runs
     /// (Classic zero vectors, sensored), balances it per (sector, c_ψ, c_T) cell, trains the MLP by
     /// Levenberg–Marquardt with a validation early stop, and writes the weights document to --out
@@ -288,6 +302,27 @@ fn run(cli: Cli) -> Result<(), EngineError> {
             let md = evtraction::compare::markdown(&rows);
             std::fs::write(out.join("compare.md"), &md)?;
             print!("{md}");
+        }
+        Cmd::Sweep { config: path, threads, out } => {
+            let text = std::fs::read_to_string(&path)
+                .map_err(|e| EngineError::Parse(format!("cannot read {}: {e}", path.display())))?;
+            let spec = evtraction::sweep::SweepSpec::from_toml(&text)?;
+            let n = spec.cases().len();
+            eprintln!("sweep: {n} cases of {}", spec.scenario);
+            let rows = evtraction::sweep::run(&spec, threads, &|done, total| {
+                let w = 40;
+                let filled = done * w / total.max(1);
+                eprint!("\r[{}{}] {done}/{total}", "#".repeat(filled), " ".repeat(w - filled));
+                if done == total {
+                    eprintln!();
+                }
+            })?;
+            let out = out.unwrap_or_else(|| PathBuf::from("out/sweep"));
+            std::fs::create_dir_all(&out)?;
+            output::write_json(&out.join("sweep.json"), &rows)?;
+            std::fs::write(out.join("sweep.csv"), evtraction::sweep::to_csv(&rows))?;
+            let failed = rows.iter().filter(|r| r.error.is_some()).count();
+            println!("sweep: {} cases, {failed} failed; {}", rows.len(), out.join("sweep.csv").display());
         }
         Cmd::TrainDtnc { encoding, out, epochs, seed, max_per_cell, config: cfg_path } => {
             let common = Common { config: cfg_path, set: vec![], out: None, print_config: false };
