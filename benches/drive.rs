@@ -67,14 +67,93 @@ fn plant_period(c: &mut Criterion) {
     });
 }
 
+fn controller_parts(c: &mut Criterion) {
+    let m = MotorParams::default();
+    // DTNC decision: encode + 3-10-10-3 forward + threshold (committed raw network).
+    let net = evtraction::models::committed(evtraction::config::DtncModel::Raw).unwrap();
+    let mut sel = dtc::dtnc::NeuralSelector::new(net.clone());
+    let mut k = 0u32;
+    c.bench_function("dtnc_decision_f64 (raw 3-10-10-3)", |b| {
+        b.iter(|| {
+            k = k.wrapping_add(1);
+            let th = (k % 628) as f64 * 0.01 - 3.14;
+            black_box(dtc::SwitchSelector::select(
+                &mut sel,
+                black_box(0.3),
+                black_box(-0.001),
+                th,
+                SwitchState::V0,
+            ))
+        })
+    });
+    let mut sel32 = dtc::dtnc::NeuralSelector::new(net.cast::<f32>());
+    c.bench_function("dtnc_decision_f32 (raw 3-10-10-3)", |b| {
+        b.iter(|| {
+            k = k.wrapping_add(1);
+            let th = (k % 628) as f32 * 0.01 - 3.14;
+            black_box(dtc::SwitchSelector::select(
+                &mut sel32,
+                black_box(0.3f32),
+                black_box(-0.001f32),
+                th,
+                SwitchState::V0,
+            ))
+        })
+    });
+    // MRAS update.
+    let mut mras = observer::Mras::new(observer::MrasParams::<f64>::for_motor(&m)).unwrap();
+    c.bench_function("mras_update_f64", |b| {
+        b.iter(|| {
+            k = k.wrapping_add(1);
+            let th = (k % 1000) as f64 * 6.283e-3;
+            let i = AlphaBeta::new(20.0 * pmsm::Real::cos(th), 20.0 * pmsm::Real::sin(th));
+            black_box(mras.update(black_box(i), SwitchState::ACTIVE[(k % 6) as usize].voltage(400.0)))
+        })
+    });
+    // SMC speed-loop update.
+    let mut smc = dtc::SlidingModeController::<f64>::new(&SmcParams::default(), 100e-6, 65.55);
+    c.bench_function("smc_update_f64", |b| {
+        b.iter(|| {
+            k = k.wrapping_add(1);
+            black_box(smc.update(black_box(400.0), 0.0, 399.0 + (k % 7) as f64 * 0.1))
+        })
+    });
+    // MTPA: T* → ψ* (8 Newton iterations).
+    let mtpa = dtc::Mtpa::<f64>::new(ControllerModel::from_motor(&m), m.i_max_a);
+    c.bench_function("mtpa_flux_ref_f64", |b| {
+        b.iter(|| {
+            k = k.wrapping_add(1);
+            black_box(mtpa.flux_ref(black_box(10.0 + (k % 50) as f64)))
+        })
+    });
+}
+
 fn whole_test1(c: &mut Criterion) {
     let mut g = c.benchmark_group("scenario");
     g.sample_size(10).measurement_time(Duration::from_secs(3));
-    g.bench_function("test1_1s_dtc_encoder", |b| {
+    g.bench_function("test1_1s_paper_dtnc_mras", |b| {
         b.iter(|| black_box(evtraction::test1::run(evtraction::config::Test1Config::default()).unwrap().0))
+    });
+    let mut dtc_cfg = evtraction::config::Test1Config::default();
+    dtc_cfg.control.controller = evtraction::config::ControllerKind::Dtc;
+    dtc_cfg.control.speed_source = evtraction::config::SpeedSource::Encoder;
+    g.bench_function("test1_1s_dtc_encoder", |b| {
+        b.iter(|| black_box(evtraction::test1::run(dtc_cfg).unwrap().0))
+    });
+    // One vehicle control period (4 motors, 2 master–slave drives, coupled RK4) and 1 s of Test 2.
+    let cfg2 = evtraction::test2::Test2Config::default();
+    let mut sim = evtraction::test2::Test2Sim::new(cfg2.clone()).unwrap();
+    sim.step_n(50_000).unwrap(); // past the launch transient
+    g.bench_function("test2_control_period", |b| {
+        b.iter(|| {
+            if sim.step_index() + 1 >= sim.steps_total() {
+                sim = evtraction::test2::Test2Sim::new(cfg2.clone()).unwrap();
+            }
+            sim.step().unwrap()
+        })
     });
     g.finish();
 }
 
-criterion_group! { name = benches; config = config(); targets = dtc_step, plant_period, whole_test1 }
+criterion_group! { name = benches; config = config(); targets = dtc_step, plant_period, controller_parts, whole_test1 }
 criterion_main!(benches);
