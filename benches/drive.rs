@@ -71,12 +71,12 @@ fn controller_parts(c: &mut Criterion) {
     let m = MotorParams::default();
     // DTNC decision: encode + 3-10-10-3 forward + threshold (committed raw network).
     let net = evtraction::models::committed(evtraction::config::DtncModel::Raw).unwrap();
-    let mut sel = dtc::dtnc::NeuralSelector::new(net.clone());
+    let mut sel = dtc::dtnc::NeuralSelector::new(net);
     let mut k = 0u32;
     c.bench_function("dtnc_decision_f64 (raw 3-10-10-3)", |b| {
         b.iter(|| {
             k = k.wrapping_add(1);
-            let th = (k % 628) as f64 * 0.01 - 3.14;
+            let th = (k % 628) as f64 * 0.01 - 3.1;
             black_box(dtc::SwitchSelector::select(
                 &mut sel,
                 black_box(0.3),
@@ -90,7 +90,7 @@ fn controller_parts(c: &mut Criterion) {
     c.bench_function("dtnc_decision_f32 (raw 3-10-10-3)", |b| {
         b.iter(|| {
             k = k.wrapping_add(1);
-            let th = (k % 628) as f32 * 0.01 - 3.14;
+            let th = (k % 628) as f32 * 0.01 - 3.1;
             black_box(dtc::SwitchSelector::select(
                 &mut sel32,
                 black_box(0.3f32),
