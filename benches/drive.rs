@@ -142,12 +142,12 @@ fn whole_test1(c: &mut Criterion) {
     });
     // One vehicle control period (4 motors, 2 master–slave drives, coupled RK4) and 1 s of Test 2.
     let cfg2 = evtraction::test2::Test2Config::default();
-    let mut sim = evtraction::test2::Test2Sim::new(cfg2.clone()).unwrap();
+    let mut sim = evtraction::test2::Test2Sim::new(cfg2).unwrap();
     sim.step_n(50_000).unwrap(); // past the launch transient
     g.bench_function("test2_control_period", |b| {
         b.iter(|| {
             if sim.step_index() + 1 >= sim.steps_total() {
-                sim = evtraction::test2::Test2Sim::new(cfg2.clone()).unwrap();
+                sim = evtraction::test2::Test2Sim::new(cfg2).unwrap();
             }
             sim.step().unwrap()
         })
