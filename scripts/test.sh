@@ -28,6 +28,9 @@ else
   echo "SKIPPED: the thumbv7em-none-eabihf target cannot be installed on this machine"
 fi
 
+step "firmware size (thumbv7em-none-eabihf, f32)"
+./scripts/fw-size.sh
+
 step "cargo test (workspace, all targets; benches run once in test mode)"
 cargo test --workspace --all-targets
 cargo test --workspace --doc

@@ -1,1 +1,97 @@
-//! Python bindings (placeholder until the binding is written).
+//! # evtraction_rs — Python bindings over the evtraction engine
+//!
+//! A pyo3 extension module (`evtraction_rs._native`, re-exported by the pure-Python package
+//! `evtraction_rs` in `python/`). It holds no physics: only adapters between Python values and
+//! the engine's TOML configs / JSON metrics / traces, the mapping of engine errors to Python
+//! exceptions, and `#[pyclass]` wrappers (`Result`, `Simulation`). Every call into the engine
+//! catches panics; long calls release the GIL.
+#![warn(missing_docs)]
+
+mod convert;
+mod errors;
+mod result;
+mod simulation;
+
+use convert::config_text;
+use errors::guarded;
+use evtraction::scenario;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use result::RunResult;
+use simulation::Simulation;
+use std::panic::{AssertUnwindSafe, catch_unwind};
+
+/// Runs a scenario to its end and returns a ``Result``.
+///
+/// Args:
+///     scenario: a name from ``SCENARIOS`` (``"test1"``, ``"open-loop"``, ...).
+///     config: ``None`` (all defaults), a dict (nested dicts are TOML sections:
+///         ``{"control": {"torque_band_nm": 0.3}}``) or a path to a TOML file.
+///     **overrides: fields applied over ``config``. A keyword naming a section takes a dict that
+///         is merged into it field by field (``control={"torque_band_nm": 0.3}``); a dotted path
+///         can be written with ``__`` (``control__torque_band_nm=0.3``) or with ``.`` through
+///         ``**{"control.torque_band_nm": 0.3}``. A value of ``None`` removes the field (back to
+///         its default).
+///
+/// Raises:
+///     ConfigError: invalid, unknown or mistyped field (``.field`` names it).
+///     UnknownScenarioError: ``scenario`` is not in ``SCENARIOS``.
+///     DivergenceError: the simulation diverged (``.t_s``, ``.step``, ``.detail``).
+///
+/// The run releases the GIL.
+#[pyfunction]
+#[pyo3(signature = (scenario, /, config=None, **overrides))]
+fn run(
+    py: Python<'_>,
+    scenario: &str,
+    config: Option<&Bound<'_, PyAny>>,
+    overrides: Option<&Bound<'_, PyDict>>,
+) -> PyResult<RunResult> {
+    let text = config_text(py, config, overrides)?;
+    let name = scenario.to_string();
+    let r = py.detach(move || catch_unwind(AssertUnwindSafe(|| scenario::run(&name, &text, &[]))));
+    guarded(py, r).map(RunResult::new)
+}
+
+/// Returns the effective config of a scenario as TOML text: every field, defaults filled in,
+/// presets expanded, validated. Takes the same arguments as ``run`` and raises the same
+/// ``ConfigError`` / ``UnknownScenarioError``.
+#[pyfunction]
+#[pyo3(signature = (scenario, /, config=None, **overrides))]
+fn config(
+    py: Python<'_>,
+    scenario: &str,
+    config: Option<&Bound<'_, PyAny>>,
+    overrides: Option<&Bound<'_, PyDict>>,
+) -> PyResult<String> {
+    let text = config_text(py, config, overrides)?;
+    let r = catch_unwind(AssertUnwindSafe(|| scenario::effective_config(scenario, &text, &[])));
+    guarded(py, r)
+}
+
+/// The scenario names ``run`` accepts, as a list.
+#[pyfunction]
+fn scenarios() -> Vec<&'static str> {
+    scenario::SCENARIOS.to_vec()
+}
+
+/// The native module `evtraction_rs._native`.
+#[pymodule]
+fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add("SCENARIOS", pyo3::types::PyTuple::new(py, scenario::SCENARIOS)?)?;
+    m.add_function(wrap_pyfunction!(run, m)?)?;
+    m.add_function(wrap_pyfunction!(config, m)?)?;
+    m.add_function(wrap_pyfunction!(scenarios, m)?)?;
+    m.add_class::<RunResult>()?;
+    m.add_class::<Simulation>()?;
+    let x = errors::exceptions(py)?;
+    m.add("EvtractionError", x.base.bind(py))?;
+    m.add("ConfigError", x.config.bind(py))?;
+    m.add("UnknownScenarioError", x.unknown_scenario.bind(py))?;
+    m.add("DivergenceError", x.divergence.bind(py))?;
+    m.add("OutputError", x.output.bind(py))?;
+    m.add("InternalError", x.internal.bind(py))?;
+    Ok(())
+}

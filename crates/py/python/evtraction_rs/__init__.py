@@ -1,0 +1,63 @@
+"""evtraction_rs — deterministic simulation of IPMSM EV traction drives (DTC/MTPA, SMC).
+
+Python face of the Rust engine ``evtraction``: the physics, control, metrics and writers all run
+in Rust; this package only converts configs in and results out.
+
+Quick start::
+
+    import evtraction_rs as ev
+
+    r = ev.run("test1", control={"torque_band_nm": 0.3})
+    r.metrics["windows"]["post"]["torque_ripple_std_pct"]
+    r.trace["speed_mech_rad_s"]          # numpy float64 array, unit in r.units
+    r.digest                             # sha256 of the full-resolution trace
+    r.to_mcap("trace.mcap")
+
+    sim = ev.Simulation(scenario={"t_end_s": 0.1})
+    sim.step(1000)                       # 1000 control periods, in Rust, without the GIL
+    psi_d, psi_q, speed_mech, theta_mech = sim.state()
+
+Config convention (``run``, ``config``, ``Simulation``): ``config`` is None, a dict whose nested
+dicts are TOML sections, or a path to a TOML file; keyword overrides are applied over it —
+``section=dict`` merges field by field, ``a__b__c=value`` (or ``**{"a.b.c": value}``) sets one
+dotted field, and ``None`` removes a field so that it takes its default. ``config(...)`` prints the
+effective TOML with every default.
+
+Errors derive from ``EvtractionError``: ``ConfigError`` and ``UnknownScenarioError`` are also
+``ValueError``; ``DivergenceError`` and ``InternalError`` are ``RuntimeError``; ``OutputError``
+is ``OSError``.
+
+Figures of the paper: ``python -m evtraction_rs.figures test1 --out DIR``.
+"""
+
+from ._native import (
+    SCENARIOS,
+    ConfigError,
+    DivergenceError,
+    EvtractionError,
+    InternalError,
+    OutputError,
+    Result,
+    Simulation,
+    UnknownScenarioError,
+    __version__,
+    config,
+    run,
+    scenarios,
+)
+
+__all__ = [
+    "SCENARIOS",
+    "ConfigError",
+    "DivergenceError",
+    "EvtractionError",
+    "InternalError",
+    "OutputError",
+    "Result",
+    "Simulation",
+    "UnknownScenarioError",
+    "__version__",
+    "config",
+    "run",
+    "scenarios",
+]

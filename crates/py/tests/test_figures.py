@@ -1,0 +1,89 @@
+"""Figures: Fig. 11 PNGs from a run and from the MCAP read back; Test 2 figures or a clear error."""
+
+import numpy as np
+import pytest
+
+import evtraction_rs as ev
+from evtraction_rs import figures
+
+PNG = b"\x89PNG\r\n\x1a\n"
+FIG11 = [
+    "fig11a_speed.png",
+    "fig11b_torque.png",
+    "fig11c_flux.png",
+    "fig11d_flux_circle.png",
+    "fig11e_currents_alphabeta.png",
+    "fig11f_phase_currents.png",
+    "fig11_test1.png",
+]
+
+
+def _assert_pngs(directory, names):
+    for n in names:
+        p = directory / n
+        assert p.is_file(), p
+        data = p.read_bytes()
+        assert data[:8] == PNG and len(data) > 10_000, p
+
+
+def _set_args(short):
+    args = []
+    for k, v in short["scenario"].items():
+        args += ["--set", f"scenario.{k}={v}"]
+    return args
+
+
+def test_mcap_read_back_is_complete(tmp_path, short):
+    r = ev.run("test1", **short)
+    r.to_mcap(tmp_path / "trace.mcap")
+    data = figures.read_mcap(tmp_path / "trace.mcap")
+    counts = data.pop("__channels__")
+    assert set(counts) == set(r.topics.values())
+    assert all(n == len(r) for n in counts.values())
+    assert set(data) == set(r.trace)
+    for name, a in r.trace.items():
+        np.testing.assert_array_equal(data[name], a, err_msg=name)
+
+
+def test_fig11_from_run_and_from_mcap(tmp_path, short):
+    out = tmp_path / "run"
+    assert figures.main(["test1", "--out", str(out), "--write-trace", *_set_args(short)]) == 0
+    _assert_pngs(out, FIG11)
+    assert (out / "trace.mcap").is_file()
+    again = tmp_path / "mcap"
+    assert figures.main(["test1", "--from-mcap", str(out / "trace.mcap"), "--out", str(again)]) == 0
+    _assert_pngs(again, FIG11)
+
+
+def test_plot_test1_with_explicit_zoom(tmp_path, short):
+    r = ev.run("test1", output={"decimation": 1}, **short)
+    paths = figures.plot_test1(r.trace, tmp_path, zoom=(0.06, 0.08))
+    assert [p.name for p in paths] == FIG11
+
+
+def test_test2_figures_or_clear_error(tmp_path, capsys):
+    if "test2" in ev.SCENARIOS:
+        assert figures.main(["test2", "--out", str(tmp_path), "--set", "scenario.t_end_s=0.5"]) == 0
+        _assert_pngs(tmp_path, ["fig12_test2.png", "fig13_test2.png", "fig14_test2.png"])
+    else:
+        assert figures.main(["test2", "--out", str(tmp_path)]) == 2
+        assert "test2 is not available yet" in capsys.readouterr().err
+
+
+def test_test2_unavailable_message(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(ev, "SCENARIOS", tuple(s for s in ev.SCENARIOS if s != "test2"))
+    assert figures.main(["test2", "--out", str(tmp_path)]) == 2
+    assert "test2 is not available yet" in capsys.readouterr().err
+
+
+def test_test2_panels_skip_missing_columns(tmp_path):
+    t = np.linspace(0.0, 1.0, 101)
+    data = {"t_s": t, "steer_rad": 0.05 * t, "vx_mps": 2.0 * t, "torque1_nm": t, "torque3_nm": -t}
+    paths = figures.plot_test2(data, tmp_path)
+    assert [p.name for p in paths] == ["fig12_test2.png", "fig14_test2.png"]
+    _assert_pngs(tmp_path, ["fig12_test2.png", "fig14_test2.png"])
+
+
+def test_unknown_set_syntax_is_rejected():
+    with pytest.raises(SystemExit):
+        figures.main(["test1", "--set", "no_equals_sign"])
