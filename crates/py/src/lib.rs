@@ -11,6 +11,7 @@ mod convert;
 mod errors;
 mod result;
 mod simulation;
+mod training;
 
 use convert::config_text;
 use errors::guarded;
@@ -47,10 +48,32 @@ fn run(
     config: Option<&Bound<'_, PyAny>>,
     overrides: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<RunResult> {
-    let text = config_text(py, config, overrides)?;
+    // `dtnc_weights=` (a weights document from `train_dtnc`/`load_dtnc_weights`) is not a config field.
+    let (weights, overrides) = split_weights(py, overrides)?;
+    let text = config_text(py, config, overrides.as_ref())?;
     let name = scenario.to_string();
-    let r = py.detach(move || catch_unwind(AssertUnwindSafe(|| scenario::run(&name, &text, &[]))));
+    let r = py.detach(move || {
+        catch_unwind(AssertUnwindSafe(|| scenario::run_with_weights(&name, &text, &[], weights.as_deref())))
+    });
     guarded(py, r).map(RunResult::new)
+}
+
+/// Removes `dtnc_weights` from the keyword overrides.
+pub(crate) fn split_weights<'py>(
+    py: Python<'py>,
+    overrides: Option<&Bound<'py, PyDict>>,
+) -> PyResult<(Option<String>, Option<Bound<'py, PyDict>>)> {
+    let Some(o) = overrides else { return Ok((None, None)) };
+    let o = o.copy()?;
+    let w = match o.get_item("dtnc_weights")? {
+        Some(v) => {
+            o.del_item("dtnc_weights")?;
+            if v.is_none() { None } else { Some(v.extract::<String>()?) }
+        }
+        None => None,
+    };
+    let _ = py;
+    Ok((w, Some(o)))
 }
 
 /// Returns the effective config of a scenario as TOML text: every field, defaults filled in,
@@ -84,6 +107,9 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run, m)?)?;
     m.add_function(wrap_pyfunction!(config, m)?)?;
     m.add_function(wrap_pyfunction!(scenarios, m)?)?;
+    m.add_function(wrap_pyfunction!(training::dtnc_dataset, m)?)?;
+    m.add_function(wrap_pyfunction!(training::train_dtnc, m)?)?;
+    m.add_function(wrap_pyfunction!(training::load_dtnc_weights, m)?)?;
     m.add_class::<RunResult>()?;
     m.add_class::<Simulation>()?;
     let x = errors::exceptions(py)?;

@@ -72,9 +72,12 @@ impl Simulation {
         config: Option<&Bound<'_, PyAny>>,
         overrides: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
-        let text = config_text(py, config, overrides)?;
+        let (weights, overrides) = crate::split_weights(py, overrides)?;
+        let text = config_text(py, config, overrides.as_ref())?;
         let r = catch_unwind(AssertUnwindSafe(|| {
-            config::load_toml::<Test1Config>(&text, &[]).and_then(Test1Sim::new)
+            let cfg = config::load_toml::<Test1Config>(&text, &[])?;
+            let net = weights.as_deref().map(evtraction::models::parse).transpose()?;
+            Test1Sim::with_network(cfg, net)
         }));
         Ok(Self { sim: guarded(py, r)?, poisoned: false })
     }

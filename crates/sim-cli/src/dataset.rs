@@ -120,12 +120,37 @@ pub fn generate(base: &Test1Config, spec: &DatasetSpec) -> Result<Dataset> {
             labels.push(y);
         }
     }
-    let mut h = Sha256::new();
-    for (x, y) in inputs.iter().zip(&labels) {
-        for v in x.iter().chain(y) {
-            h.update(v.to_le_bytes());
+    let mut ds = Dataset::from_arrays(inputs, labels)?;
+    ds.raw_samples = raw;
+    Ok(ds)
+}
+
+impl Dataset {
+    /// A data set from given samples (e.g. built in Python); validates shapes, finiteness and 0/1
+    /// labels, and computes the digest.
+    pub fn from_arrays(inputs: Vec<[f64; 3]>, labels: Vec<[f64; 3]>) -> Result<Self> {
+        if inputs.len() != labels.len() {
+            return Err(config_err(
+                "dataset",
+                format!("{} inputs but {} labels", inputs.len(), labels.len()),
+            ));
         }
+        if inputs.is_empty() {
+            return Err(config_err("dataset", "is empty"));
+        }
+        if let Some(i) = inputs.iter().position(|x| x.iter().any(|v| !v.is_finite())) {
+            return Err(config_err("dataset.inputs", format!("row {i} is not finite")));
+        }
+        if let Some(i) = labels.iter().position(|y| y.iter().any(|v| *v != 0.0 && *v != 1.0)) {
+            return Err(config_err("dataset.labels", format!("row {i}: labels must be 0 or 1")));
+        }
+        let mut h = Sha256::new();
+        for (x, y) in inputs.iter().zip(&labels) {
+            for v in x.iter().chain(y) {
+                h.update(v.to_le_bytes());
+            }
+        }
+        let digest = h.finalize().iter().map(|b| format!("{b:02x}")).collect();
+        Ok(Dataset { raw_samples: inputs.len(), inputs, labels, digest })
     }
-    let digest = h.finalize().iter().map(|b| format!("{b:02x}")).collect();
-    Ok(Dataset { inputs, labels, raw_samples: raw, digest })
 }

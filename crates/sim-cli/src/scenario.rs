@@ -44,10 +44,27 @@ pub fn effective_config(name: &str, toml_text: &str, overrides: &[(String, toml:
 
 /// Runs scenario `name` with a TOML config text (may be empty) and dotted overrides.
 pub fn run(name: &str, toml_text: &str, overrides: &[(String, toml::Value)]) -> Result<RunOutput> {
+    run_with_weights(name, toml_text, overrides, None)
+}
+
+/// As [`run`], with a DTNC weights document (JSON) replacing the committed network (`test1` only).
+pub fn run_with_weights(
+    name: &str,
+    toml_text: &str,
+    overrides: &[(String, toml::Value)],
+    weights_json: Option<&str>,
+) -> Result<RunOutput> {
+    if weights_json.is_some() && name != "test1" {
+        return Err(crate::error::config_err(
+            "dtnc_weights",
+            format!("only test1 takes DTNC weights, not `{name}`"),
+        ));
+    }
     match name {
         "test1" => {
             let c: Test1Config = config::load_toml(toml_text, overrides)?;
-            let (m, trace) = test1::run(c)?;
+            let net = weights_json.map(crate::models::parse).transpose()?;
+            let (m, trace) = test1::run_with_network(c, net)?;
             let digest = m.trace_sha256.clone();
             Ok(RunOutput {
                 scenario: name.into(),

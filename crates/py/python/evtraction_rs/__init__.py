@@ -27,6 +27,10 @@ Errors derive from ``EvtractionError``: ``ConfigError`` and ``UnknownScenarioErr
 ``ValueError``; ``DivergenceError`` and ``InternalError`` are ``RuntimeError``; ``OutputError``
 is ``OSError``.
 
+DTNC training: ``X, y = dtnc_dataset()`` (the engine's data set), ``w, report = train_dtnc(X, y)``
+(the engine's Levenberg–Marquardt) or ``w = load_dtnc_weights([(W1, b1), (W2, b2), (W3, b3)])``
+(weights trained elsewhere, PyTorch layout); then ``run("test1", dtnc_weights=w)``.
+
 Figures of the paper: ``python -m evtraction_rs.figures test1 --out DIR``.
 """
 
@@ -42,8 +46,11 @@ from ._native import (
     UnknownScenarioError,
     __version__,
     config,
+    dtnc_dataset,
+    load_dtnc_weights,
     run,
     scenarios,
+    train_dtnc,
 )
 
 __all__ = [
@@ -58,6 +65,9 @@ __all__ = [
     "UnknownScenarioError",
     "__version__",
     "config",
+    "dtnc_dataset",
+    "load_dtnc_weights",
     "run",
     "scenarios",
+    "train_dtnc",
 ]
