@@ -2,11 +2,14 @@
 
 use pmsm::frames::{AlphaBeta, Dq};
 use pmsm::math::Real;
+#[cfg(feature = "std")]
 use serde::{Deserialize, Serialize};
 
 /// Flux estimator variant (spec §3.1).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
-#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+// Internally tagged serde needs `alloc`: the config form exists with `std` only.
+#[cfg_attr(feature = "std", derive(Serialize, Deserialize))]
+#[cfg_attr(feature = "std", serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields))]
 pub enum FluxEstimatorKind {
     /// Pure voltage model, trapezoidal current term (reproduces the paper with exact parameters).
     #[default]

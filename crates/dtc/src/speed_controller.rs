@@ -148,8 +148,10 @@ impl<T: Real> SlidingModeController<T> {
 }
 
 /// Speed-reference profile (spec §6.3).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+// Internally tagged serde needs `alloc`: the config form exists with `std` only.
+#[cfg_attr(feature = "std", derive(Serialize, Deserialize))]
+#[cfg_attr(feature = "std", serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields))]
 pub enum SpeedProfile {
     /// Constant-acceleration ramp to the target (default, 2000 rad/s²); Ω̈* corner impulses dropped.
     Ramp {

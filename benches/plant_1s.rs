@@ -1,0 +1,74 @@
+//! 1 s of the Table 1 IPMSM plant at T_s = 20 µs (50 000 control periods) under a fixed,
+//! open-loop switching sequence, timed: the evtraction side of the peer comparison
+//! `benches/peers/gem_vs_evtraction.sh` (the same problem is stepped in gym-electric-motor).
+//!
+//! Each period applies S(k) = [`action`]`(k)` at V_dc = 400 V and integrates the flux-state dq
+//! model plus shaft (spec motor-control §1) with `--substeps` RK4 sub-steps (default 4, as the
+//! simulator does). Prints one JSON line: steps, best wall time of `--repeats` runs, steps/s and
+//! the final state (so the work cannot be optimised away and both sides can be sanity-checked).
+//!
+//! `cargo run --release -p evtraction-benches --example plant_1s -- [--steps N] [--substeps N] [--repeats N]`
+#![allow(missing_docs)]
+
+use pmsm::{AlphaBeta, Machine, MachineState, MechParams, MotorParams, SwitchState, rk4_step};
+use std::hint::black_box;
+use std::time::Instant;
+
+/// Control period T_s [s].
+const TS: f64 = 20e-6;
+/// Periods in 1 s (the default of `--steps`).
+const STEPS: u32 = 50_000;
+/// DC-link voltage [V].
+const V_DC: f64 = 400.0;
+
+/// The fixed switching sequence shared with the Python side: every 4th period an active vector
+/// (V1…V6 advancing every 40 periods, i.e. a 208 Hz rotating field), V0 otherwise.
+pub fn action(k: u64) -> SwitchState {
+    if k.is_multiple_of(4) { SwitchState::ACTIVE[((k / 40) % 6) as usize] } else { SwitchState::V0 }
+}
+
+fn run(m: &Machine, steps: u32, substeps: u32) -> MachineState {
+    let h = TS / f64::from(substeps);
+    let mut x = m.initial_state(0.0, 0.0);
+    for k in 0..u64::from(steps) {
+        let v: AlphaBeta<f64> = action(k).voltage(V_DC);
+        for j in 0..substeps {
+            let t0 = k as f64 * TS + f64::from(j) * h;
+            x = rk4_step(&x, t0, h, |_, s| m.derivative(s, v, 0.0));
+        }
+    }
+    x
+}
+
+fn arg(name: &str, default: u32) -> u32 {
+    let args: Vec<String> = std::env::args().collect();
+    args.iter()
+        .position(|a| a == name)
+        .and_then(|i| args.get(i + 1))
+        .map(|v| v.parse().unwrap_or_else(|_| panic!("{name} takes a positive integer")))
+        .unwrap_or(default)
+}
+
+fn main() {
+    let steps = arg("--steps", STEPS).max(1);
+    let substeps = arg("--substeps", 4).max(1);
+    let repeats = arg("--repeats", 5).max(1);
+    let m =
+        Machine::new(MotorParams::default(), MechParams::default()).expect("Table 1 parameters are valid");
+    let mut best = f64::INFINITY;
+    let mut x = MachineState::default();
+    for _ in 0..repeats {
+        let t = Instant::now();
+        x = black_box(run(black_box(&m), black_box(steps), black_box(substeps)));
+        best = best.min(t.elapsed().as_secs_f64());
+    }
+    let o = m.outputs(&x);
+    println!(
+        "{{\"engine\":\"evtraction\",\"solver\":\"rk4x{substeps}\",\"steps\":{steps},\"seconds\":{best:.6},\
+\"steps_per_s\":{:.1},\"final_speed_mech\":{:.6},\"final_i_d\":{:.6},\"final_i_q\":{:.6}}}",
+        f64::from(steps) / best,
+        x.speed_mech,
+        o.i_dq.d,
+        o.i_dq.q
+    );
+}

@@ -1,0 +1,259 @@
+//! # evtraction-fw — the drive controller as Cortex-M4F firmware (size probe)
+//!
+//! One full control step of the paper's configuration in `f32`, as it would run in the PWM/ADC
+//! interrupt of a `thumbv7em-none-eabihf` microcontroller (spec motor-control §3.7 order):
+//! 1. Clarke transform of the sampled phase currents;
+//! 2. MRAS speed/angle observer ([`observer::Mras`], §5);
+//! 3. flux/torque estimator, sliding-mode speed loop (every 5th step), MTPA flux reference and the
+//!    DTNC 3-10-10-3 network as switching selector
+//!    ([`dtc::DriveController`]`<f32, `[`dtc::dtnc::Selector`]`<f32>>`, §3, §4, §6, §7);
+//!    the `Selector` enum keeps the hysteresis-table branch in the image too (about 0.6 KiB);
+//! 4. the inverter voltage of the chosen state for the next step's estimators.
+//!
+//! The network is the committed `models/dtnc-raw.json`, embedded as f32 constants by `build.rs`.
+//! No heap, no runtime crate: [`Reset`] is the entry, linked by rust-lld with `link.x`. Inputs are
+//! read with volatile loads from [`FW_INPUTS`] and the results written with volatile stores to
+//! [`FW_OUTPUTS`] (in a real board these would be ADC results and timer compare registers), so
+//! the optimiser cannot fold the controller away. `scripts/fw-size.sh` reports the section sizes.
+#![no_std]
+#![no_main]
+#![warn(missing_docs)]
+
+use core::cell::UnsafeCell;
+use core::mem::MaybeUninit;
+use core::ptr::{addr_of, addr_of_mut};
+
+use dtc::dtnc::{NeuralSelector, Selector};
+use dtc::{ControllerModel, DriveController, DriveInputs, DriveSettings, FluxEstimatorKind, SmcParams};
+use nn::{Dense, InputScaling, Mlp};
+use observer::{Mras, MrasParams};
+use pmsm::{Abc, AlphaBeta, MotorParams, SwitchState};
+
+/// The committed DTNC network as f32 constants (generated).
+#[allow(missing_docs, dead_code)]
+mod weights {
+    include!(concat!(env!("OUT_DIR"), "/dtnc_raw_weights.rs"));
+}
+
+/// Sampled inputs of one control period, filled by the ADC/DMA (here: by a debugger).
+#[repr(C)]
+#[derive(Clone, Copy)]
+pub struct Inputs {
+    /// Phase currents i_a, i_b [A] (i_c = −i_a − i_b).
+    pub i_a: f32,
+    /// See `i_a`.
+    pub i_b: f32,
+    /// DC-link voltage V_dc [V].
+    pub v_dc: f32,
+    /// Speed reference Ω* [rad/s].
+    pub speed_ref: f32,
+    /// Ω̇* [rad/s²].
+    pub accel_ref: f32,
+    /// Incremented by the ADC-complete interrupt: a new sample is ready when it changes.
+    pub sequence: u32,
+}
+
+/// What one step hands to the PWM timer and to the telemetry.
+#[repr(C)]
+#[derive(Clone, Copy)]
+pub struct Outputs {
+    /// Switch state S_a S_b S_c (bits 2, 1, 0).
+    pub switch: u32,
+    /// Estimated mechanical speed Ω̂ [rad/s] (MRAS).
+    pub speed_mech: f32,
+    /// Estimated electrical angle θ̂_e [rad] (MRAS).
+    pub theta_elec: f32,
+    /// Torque reference T* [N·m].
+    pub torque_ref: f32,
+    /// Flux reference ψ* [Wb] (MTPA).
+    pub flux_ref: f32,
+    /// Estimated torque T̂_e [N·m].
+    pub torque_est: f32,
+    /// Sequence number of the sample these outputs belong to.
+    pub sequence: u32,
+}
+
+/// Input mailbox (volatile loads only).
+#[unsafe(no_mangle)]
+pub static mut FW_INPUTS: Inputs =
+    Inputs { i_a: 0.0, i_b: 0.0, v_dc: 400.0, speed_ref: 0.0, accel_ref: 0.0, sequence: 0 };
+
+/// Output mailbox (volatile stores only).
+#[unsafe(no_mangle)]
+pub static mut FW_OUTPUTS: Outputs = Outputs {
+    switch: 0,
+    speed_mech: 0.0,
+    theta_elec: 0.0,
+    torque_ref: 0.0,
+    flux_ref: 0.0,
+    torque_est: 0.0,
+    sequence: 0,
+};
+
+/// The complete controller state (observer, drive controller with the network, last voltage).
+struct Drive {
+    mras: Mras<f32>,
+    ctrl: DriveController<f32, Selector<f32>>,
+    v_prev: AlphaBeta<f32>,
+}
+
+/// Control period T_s [s] (spec §3.6).
+const TS: f64 = 20e-6;
+
+impl Drive {
+    /// The paper's configuration (Table 1 motor, spec defaults) in f32; `None` only if a constant
+    /// failed validation, which the host tests rule out.
+    fn new() -> Option<Self> {
+        let motor = MotorParams::default();
+        let settings = DriveSettings::<f32> {
+            model: ControllerModel::from_motor(&motor),
+            i_max: motor.i_max_a as f32,
+            ts: TS,
+            speed_divider: 5,
+            flux_estimator: FluxEstimatorKind::Pure,
+            smc: SmcParams::default(),
+            flux_cap_v_dc: None,
+            theta_elec0: 0.0,
+        };
+        let net = Mlp::<f32, 3>::new(
+            Dense { weights: weights::W1, biases: weights::B1 },
+            Dense { weights: weights::W2, biases: weights::B2 },
+            Dense { weights: weights::W3, biases: weights::B3 },
+            InputScaling { h_torque_nm: weights::H_TORQUE_NM, h_flux_wb: weights::H_FLUX_WB },
+        )
+        .ok()?;
+        let selector = Selector::Neural(NeuralSelector::new(net.into()));
+        let mut mras_params = MrasParams::<f64>::for_motor(&motor);
+        mras_params.ts_s = TS;
+        let mras = Mras::new(mras_params.cast::<f32>()).ok()?;
+        Some(Self { mras, ctrl: DriveController::new(&settings, selector), v_prev: AlphaBeta::ZERO })
+    }
+
+    /// One full control step (spec §3.7).
+    #[inline(never)]
+    fn step(&mut self, inp: &Inputs) -> Outputs {
+        let i_ab = Abc { a: inp.i_a, b: inp.i_b, c: -inp.i_a - inp.i_b }.to_alpha_beta();
+        let est = self.mras.update(i_ab, self.v_prev);
+        let out = self.ctrl.update(&DriveInputs {
+            i_ab,
+            v_prev: self.v_prev,
+            theta_elec: est.theta_elec,
+            speed_mech: est.speed_mech,
+            speed_ref: inp.speed_ref,
+            accel_ref: inp.accel_ref,
+            speed_elec: est.speed_elec,
+        });
+        self.v_prev = voltage_f32(out.switch, inp.v_dc);
+        Outputs {
+            switch: u32::from(out.switch.0),
+            speed_mech: est.speed_mech,
+            theta_elec: est.theta_elec,
+            torque_ref: out.torque_ref,
+            flux_ref: out.flux_ref,
+            torque_est: out.estimate.torque,
+            sequence: inp.sequence,
+        }
+    }
+}
+
+/// Stator voltage of a switch state in f32 (spec §2.1; `SwitchState::voltage` is the f64 form):
+/// v_α = (V_dc/3)(2S_a − S_b − S_c), v_β = (V_dc/√3)(S_b − S_c) [V].
+#[inline]
+fn voltage_f32(s: SwitchState, v_dc: f32) -> AlphaBeta<f32> {
+    let (a, b, c) = (f32::from(u8::from(s.a())), f32::from(u8::from(s.b())), f32::from(u8::from(s.c())));
+    AlphaBeta { alpha: v_dc / 3.0 * (2.0 * a - b - c), beta: v_dc * 0.577_350_26 * (b - c) }
+}
+
+/// Statically allocated storage for the controller (counted in `.bss`).
+struct Slot<T>(UnsafeCell<MaybeUninit<T>>);
+// SAFETY: only `Reset` (a single thread of execution) touches the slot.
+unsafe impl<T> Sync for Slot<T> {}
+static DRIVE: Slot<Drive> = Slot(UnsafeCell::new(MaybeUninit::uninit()));
+
+unsafe extern "C" {
+    static mut __sbss: u32;
+    static mut __ebss: u32;
+    static mut __sdata: u32;
+    static mut __edata: u32;
+    static __sidata: u32;
+}
+
+/// Zeroes `.bss` and copies `.data` from flash (what a runtime crate would do before `main`).
+///
+/// # Safety
+/// Must run once, first, before anything reads a static.
+unsafe fn init_ram() {
+    // SAFETY: the linker script defines word-aligned bounds with start ≤ end.
+    unsafe {
+        let mut p = addr_of_mut!(__sbss);
+        while p < addr_of_mut!(__ebss) {
+            p.write_volatile(0);
+            p = p.add(1);
+        }
+        let (mut d, mut s) = (addr_of_mut!(__sdata), addr_of!(__sidata));
+        while d < addr_of_mut!(__edata) {
+            d.write_volatile(s.read());
+            d = d.add(1);
+            s = s.add(1);
+        }
+    }
+}
+
+/// Reset handler: initialises RAM and the controller, then runs one controller step per new
+/// sample, forever.
+///
+/// # Safety
+/// Called by the hardware only (vector table).
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn Reset() -> ! {
+    // SAFETY: first code after reset; single thread of execution.
+    unsafe { init_ram() };
+    let Some(drive) = Drive::new() else { halt() };
+    // SAFETY: the slot is written once here and only used through `drive` below.
+    let drive = unsafe { (*DRIVE.0.get()).write(drive) };
+    let mut last = u32::MAX;
+    loop {
+        // SAFETY: plain-old-data mailboxes, accessed only with volatile operations.
+        let inp = unsafe { addr_of!(FW_INPUTS).read_volatile() };
+        if inp.sequence == last {
+            continue;
+        }
+        last = inp.sequence;
+        let out = drive.step(&inp);
+        // SAFETY: as above.
+        unsafe { addr_of_mut!(FW_OUTPUTS).write_volatile(out) };
+    }
+}
+
+/// Reset vector, placed after the initial stack pointer by `link.x`.
+#[unsafe(link_section = ".vector_table.reset")]
+#[unsafe(no_mangle)]
+pub static RESET_VECTOR: unsafe extern "C" fn() -> ! = Reset;
+
+/// The heap-free allocator: every request fails (and a failed allocation would halt). It exists
+/// only because serde's `alloc` feature, which `dtc`'s derives need to compile, links the `alloc`
+/// crate; nothing in the control path allocates, which `scripts/fw-size.sh` checks from the
+/// symbol table (no `__rust_alloc` / `__rdl_alloc` in the image).
+struct NoHeap;
+
+// SAFETY: never hands out memory, so there is nothing to get wrong.
+unsafe impl core::alloc::GlobalAlloc for NoHeap {
+    unsafe fn alloc(&self, _layout: core::alloc::Layout) -> *mut u8 {
+        core::ptr::null_mut()
+    }
+    unsafe fn dealloc(&self, _ptr: *mut u8, _layout: core::alloc::Layout) {}
+}
+
+#[global_allocator]
+static ALLOCATOR: NoHeap = NoHeap;
+
+fn halt() -> ! {
+    loop {
+        core::hint::spin_loop();
+    }
+}
+
+#[panic_handler]
+fn panic(_: &core::panic::PanicInfo) -> ! {
+    halt()
+}

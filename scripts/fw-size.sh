@@ -1,0 +1,77 @@
+#!/usr/bin/env bash
+# Builds the firmware probe crates/fw (one f32 DTNC drive-controller step: MRAS + flux estimator +
+# SMC + MTPA + MLP) for thumbv7em-none-eabihf in release (opt-level "s", fat LTO, panic=abort) and
+# prints its .text/.rodata/.data/.bss sizes, the static RAM, and whether soft-float double routines
+# (__adddf3, __muldf3, __aeabi_d*) or allocator code are linked. Prints "SKIPPED: …" and exits 0
+# when the target cannot be installed. Target dir: $CARGO_TARGET_DIR, else target/fw.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+TARGET=thumbv7em-none-eabihf
+TEXT_BUDGET=$((32 * 1024))
+
+if ! rustup target list --installed 2>/dev/null | grep -q "^${TARGET}\$" \
+   && ! rustup target add "$TARGET" >/dev/null 2>&1; then
+  echo "SKIPPED: the $TARGET target cannot be installed on this machine"
+  exit 0
+fi
+
+export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$PWD/target/fw}"
+cargo build --release --manifest-path crates/fw/Cargo.toml --target "$TARGET"
+ELF="$CARGO_TARGET_DIR/$TARGET/release/evtraction-fw"
+
+# Section sizes: llvm-size (any LLVM version), else readelf -S.
+find_tool() { # first of the given names found on PATH or in the rust toolchain
+  local n
+  for n in "$@"; do
+    if command -v "$n" >/dev/null 2>&1; then command -v "$n"; return 0; fi
+  done
+  return 1
+}
+SIZE=$(find_tool llvm-size llvm-size-{20,19,18,17,16,15,14} || true)
+NM=$(find_tool llvm-nm llvm-nm-{20,19,18,17,16,15,14} arm-none-eabi-nm nm || true)
+if [ -z "$SIZE" ] && command -v apt-get >/dev/null 2>&1 && [ "$(id -u)" = 0 ]; then
+  apt-get install -y -qq llvm >/dev/null 2>&1 || true
+  SIZE=$(find_tool llvm-size llvm-size-{20,19,18,17,16,15,14} || true)
+  NM=$(find_tool llvm-nm llvm-nm-{20,19,18,17,16,15,14} nm || true)
+fi
+
+section_sizes() { # prints "name size" (decimal) for every section
+  if [ -n "$SIZE" ]; then
+    "$SIZE" -A -d "$ELF" | awk 'NF >= 3 && $1 ~ /^\./ { print $1, $2 }'
+  else
+    local rd name size
+    rd=$(find_tool llvm-readelf llvm-readelf-{20,19,18,17,16,15,14} readelf)
+    LC_ALL=C "$rd" -S -W "$ELF" | sed -n 's/^ *\[ *[0-9]*\] *//p' | awk '$1 ~ /^\./ { print $1, $5 }' \
+      | while read -r name size; do echo "$name $((16#$size))"; done
+  fi
+}
+sizes=$(section_sizes)
+get() { awk -v s="$1" '$1 == s { print $2; f = 1 } END { if (!f) print 0 }' <<<"$sizes"; }
+text=$(get .text); rodata=$(get .rodata); data=$(get .data); bss=$(get .bss)
+vt=$(get .vector_table); exidx=$(get .ARM.exidx)
+flash=$((vt + text + rodata + exidx + data))
+
+printf '%-28s %8s\n' "section ($TARGET, f32)" "bytes"
+printf '%-28s %8d\n' .text "$text" .rodata "$rodata" .data "$data" .bss "$bss"
+printf '%-28s %8d\n' "flash (vectors+text+ro+data)" "$flash" "static RAM (.data+.bss)" "$((data + bss))"
+
+if [ -n "$NM" ]; then
+  syms=$("$NM" "$ELF" 2>/dev/null | awk '{ print $NF }')
+  soft=$(grep -E '^(__(add|sub|mul|div)df3|__aeabi_d[a-z0-9]+|__aeabi_[ul]?[il]2d|__aeabi_f2d|__(extendsfdf2|truncdfsf2))$' <<<"$syms" | sort -u | tr '\n' ' ' || true)
+  if [ -n "$soft" ]; then
+    echo "soft-float double: YES ($soft)"
+  else
+    echo "soft-float double: no"
+  fi
+  if grep -qE '__rust_alloc|__rdl_alloc|__rg_alloc' <<<"$syms"; then
+    echo "heap: allocator code is linked"
+  else
+    echo "heap: none (no allocator code linked)"
+  fi
+else
+  echo "soft-float double: not checked (no nm tool found)"
+fi
+
+if [ "$text" -gt "$TEXT_BUDGET" ]; then
+  echo "WARNING: .text $text B exceeds the $TEXT_BUDGET B budget"
+fi
