@@ -8,14 +8,14 @@ use pmsm::math::Real;
 pub fn sector<T: Real>(theta_s: T) -> u8 {
     let sixth = T::PI / T::from_f64(6.0);
     let x = pmsm::math::wrap_2pi(theta_s + sixth);
-    let k = (x / (T::PI / T::from_f64(3.0))).floor().to_f64();
-    let k = if k < 0.0 {
-        0
-    } else if k > 5.0 {
-        5
-    } else {
-        k as u8
-    };
+    // Compare in T (no f64 on an f32 target): k = number of whole sixths below x, clamped to 0..=5.
+    let q = (x / (T::PI / T::from_f64(3.0))).floor();
+    let mut k = 0u8;
+    let mut edge = T::ONE;
+    while k < 5 && q >= edge {
+        k += 1;
+        edge += T::ONE;
+    }
     k + 1
 }
 

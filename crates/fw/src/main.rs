@@ -230,23 +230,6 @@ pub unsafe extern "C" fn Reset() -> ! {
 #[unsafe(no_mangle)]
 pub static RESET_VECTOR: unsafe extern "C" fn() -> ! = Reset;
 
-/// The heap-free allocator: every request fails (and a failed allocation would halt). It exists
-/// only because serde's `alloc` feature, which `dtc`'s derives need to compile, links the `alloc`
-/// crate; nothing in the control path allocates, which `scripts/fw-size.sh` checks from the
-/// symbol table (no `__rust_alloc` / `__rdl_alloc` in the image).
-struct NoHeap;
-
-// SAFETY: never hands out memory, so there is nothing to get wrong.
-unsafe impl core::alloc::GlobalAlloc for NoHeap {
-    unsafe fn alloc(&self, _layout: core::alloc::Layout) -> *mut u8 {
-        core::ptr::null_mut()
-    }
-    unsafe fn dealloc(&self, _ptr: *mut u8, _layout: core::alloc::Layout) {}
-}
-
-#[global_allocator]
-static ALLOCATOR: NoHeap = NoHeap;
-
 fn halt() -> ! {
     loop {
         core::hint::spin_loop();
