@@ -30,7 +30,7 @@ use pmsm::{AlphaBeta, Dq, InverterParams, Machine, MechParams, MotorParams, OdeS
 use serde::{Deserialize, Serialize};
 pub use vehicle;
 use vehicle::scenario::NS_PER_S;
-use vehicle::{Diagnostics, EdMode, Inputs, Params, Scenario, State};
+use vehicle::{Diagnostics, EdMode, Params, RhsContext, Scenario, State};
 
 /// Test 2 variant (spec vehicle Decision 2).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -503,14 +503,54 @@ pub fn coupled_rhs(
     v_side: &[AlphaBeta<f64>; 2],
     delta_wheel: &[f64; 4],
 ) -> (CoupledState, Diagnostics, [f64; 4]) {
+    coupled_rhs_with(m, &RhsContext::new(p, delta_wheel), x, v_side)
+}
+
+/// [`coupled_rhs`] with the vehicle constants and held wheel angles of `ctx` (one
+/// [`RhsContext`] per control period, vehicle §7). Bit-identical to [`coupled_rhs`].
+#[inline]
+pub fn coupled_rhs_with(
+    m: &Machine,
+    ctx: &RhsContext,
+    x: &CoupledState,
+    v_side: &[AlphaBeta<f64>; 2],
+) -> (CoupledState, Diagnostics, [f64; 4]) {
+    let (dm, te, wheel_torque) = motors_rhs(m, ctx.params(), x, v_side);
+    let (dv, diag) = vehicle::rhs_with(ctx, &x.vehicle, &wheel_torque);
+    (CoupledState { motors: dm, vehicle: dv }, diag, te)
+}
+
+/// The derivative of [`coupled_rhs_with`] alone (RK4 stages whose diagnostics are not logged).
+#[inline]
+fn coupled_derivative(
+    m: &Machine,
+    ctx: &RhsContext,
+    x: &CoupledState,
+    v_side: &[AlphaBeta<f64>; 2],
+) -> CoupledState {
+    let (dm, _, wheel_torque) = motors_rhs(m, ctx.params(), x, v_side);
+    CoupledState { motors: dm, vehicle: vehicle::derivative_with(ctx, &x.vehicle, &wheel_torque) }
+}
+
+/// Machine part of the coupled right-hand side: the four electrical derivatives, the air-gap
+/// torques T_em,i and the wheel drive torques G·T_em,i [N·m].
+#[inline(always)]
+fn motors_rhs(
+    m: &Machine,
+    p: &Params,
+    x: &CoupledState,
+    v_side: &[AlphaBeta<f64>; 2],
+) -> ([MotorElectrical; 4], [f64; 4], [f64; 4]) {
     let pp = m.motor.p();
     let rs = m.motor.rs_ohm;
     let mut dm = [MotorElectrical::default(); 4];
     let mut te = [0.0; 4];
+    // The four sin/cos first, in a row (independent of each other and of what follows).
+    let sc: [(f64, f64); 4] = core::array::from_fn(|i| Real::sin_cos(pp * x.motors[i].theta_mech));
     for i in 0..4 {
         let xm = &x.motors[i];
         let speed_mech = p.motor_speed_mech(x.vehicle.wheel_speed[i]);
-        let (s, c) = Real::sin_cos(pp * xm.theta_mech);
+        let (s, c) = sc[i];
         let v = v_side[i / 2].to_dq(s, c);
         let cur = m.current_dq(xm.psi);
         te[i] = m.torque(xm.psi);
@@ -521,36 +561,31 @@ pub fn coupled_rhs(
             copper_energy_j: 1.5 * rs * (cur.d * cur.d + cur.q * cur.q),
         };
     }
-    let inp = Inputs {
-        delta_wheel: *delta_wheel,
-        wheel_torque: [
-            p.wheel_torque_from_motor(te[0]),
-            p.wheel_torque_from_motor(te[1]),
-            p.wheel_torque_from_motor(te[2]),
-            p.wheel_torque_from_motor(te[3]),
-        ],
-    };
-    let (dv, diag) = vehicle::rhs(p, &x.vehicle, &inp);
-    (CoupledState { motors: dm, vehicle: dv }, diag, te)
+    let wheel_torque = [
+        p.wheel_torque_from_motor(te[0]),
+        p.wheel_torque_from_motor(te[1]),
+        p.wheel_torque_from_motor(te[2]),
+        p.wheel_torque_from_motor(te[3]),
+    ];
+    (dm, te, wheel_torque)
 }
 
-/// One classical RK4 step of the coupled state (motor-control §1.4, vehicle §7); also returns the
-/// first stage's diagnostics and torques (those of the state at the start of the step).
+/// One classical RK4 step of the coupled state (motor-control §1.4, vehicle §7) from the first
+/// stage's derivative `k1` (evaluated by the caller, with or without diagnostics).
 #[inline]
 fn rk4_coupled(
     m: &Machine,
-    p: &Params,
+    ctx: &RhsContext,
     x: &CoupledState,
+    k1: &CoupledState,
     h: f64,
     v_side: &[AlphaBeta<f64>; 2],
-    dw: &[f64; 4],
-) -> (CoupledState, Diagnostics, [f64; 4]) {
-    let (k1, d1, t1) = coupled_rhs(m, p, x, v_side, dw);
-    let (k2, _, _) = coupled_rhs(m, p, &x.axpy(0.5 * h, &k1), v_side, dw);
-    let (k3, _, _) = coupled_rhs(m, p, &x.axpy(0.5 * h, &k2), v_side, dw);
-    let (k4, _, _) = coupled_rhs(m, p, &x.axpy(h, &k3), v_side, dw);
+) -> CoupledState {
+    let k2 = coupled_derivative(m, ctx, &x.axpy(0.5 * h, k1), v_side);
+    let k3 = coupled_derivative(m, ctx, &x.axpy(0.5 * h, &k2), v_side);
+    let k4 = coupled_derivative(m, ctx, &x.axpy(h, &k3), v_side);
     let (h6, h3) = (h / 6.0, h / 3.0);
-    (x.axpy(h6, &k1).axpy(h3, &k2).axpy(h3, &k3).axpy(h6, &k4), d1, t1)
+    x.axpy(h6, k1).axpy(h3, &k2).axpy(h3, &k3).axpy(h6, &k4)
 }
 
 /// Metrics of the straight-running window (vehicle §6.5 #4).
@@ -775,6 +810,7 @@ pub struct Test2Sim {
     p: Params,
     sc: Scenario,
     machine: Machine,
+    ctx: RhsContext,
     x: CoupledState,
     start: CoupledState,
     drives: [MmsiDrive; 2],
@@ -893,6 +929,7 @@ impl Test2Sim {
             p,
             sc,
             machine,
+            ctx: RhsContext::new(&p, &[0.0; 4]),
             x,
             start: x,
             drives,
@@ -961,13 +998,13 @@ impl Test2Sim {
     pub fn step(&mut self) -> Result<()> {
         let k = self.k;
         let t = k as f64 * self.ts;
-        let (p, m) = (self.p, self.machine);
+        let (p, m) = (&self.p, &self.machine);
         let g = p.gear_ratio;
         let pp = m.motor.p();
         // 1. Timeline and ED from the integer tick (vehicle §5.2, §6.2).
         let delta = self.sc.steering(k, self.step_ns);
         let v_ref = self.sc.speed_ref(k, self.step_ns);
-        let refs = vehicle::side_refs(&p, v_ref, delta, self.sc.ed_mode);
+        let refs = vehicle::side_refs(p, v_ref, delta, self.sc.ed_mode);
         let motor_ref = [g * refs.right, g * refs.left];
         // 2. Sample the machines at t_k.
         let mut i_ab = [AlphaBeta::ZERO; 4];
@@ -994,12 +1031,16 @@ impl Test2Sim {
             outs[side] = self.drives[side].update(&inp);
         }
         let v_side = [self.drives[0].voltage(), self.drives[1].voltage()];
-        let dw = vehicle::steering::wheel_angles_for(&p, delta);
-        // 4. N_sub RK4 sub-steps of the whole coupled state, inputs held (Decision 6).
+        self.ctx.set_steering(&vehicle::steering::wheel_angles_for(p, delta));
+        // 4. N_sub RK4 sub-steps of the whole coupled state, inputs held (Decision 6); the first
+        //    stage's diagnostics and torques are those of the sampled state.
         let start = self.x;
-        let (mut x, diag, te) = rk4_coupled(&m, &p, &start, self.h, &v_side, &dw);
+        let ctx = &self.ctx;
+        let (k1, diag, te) = coupled_rhs_with(m, ctx, &start, &v_side);
+        let mut x = rk4_coupled(m, ctx, &start, &k1, self.h, &v_side);
         for _ in 1..self.n_sub {
-            x = rk4_coupled(&m, &p, &x, self.h, &v_side, &dw).0;
+            let k1 = coupled_derivative(m, ctx, &x, &v_side);
+            x = rk4_coupled(m, ctx, &x, &k1, self.h, &v_side);
         }
         self.x = x;
         self.record(k, t, &start, &diag, &te, delta, &motor_ref, &outs, &i_ab);

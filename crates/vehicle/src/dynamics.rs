@@ -2,13 +2,13 @@
 //! §6.5 #10, §7). It is evaluated inside every RK4 stage of the coupled integrator.
 
 use crate::body::{self, BodyForces};
-use crate::load_transfer::{lag_rate, normal_loads};
+use crate::load_transfer::lag_rate;
 use crate::math;
-use crate::params::{Kinematics, Params};
-use crate::resistance::{aero_drag, grade_force, rolling_moment};
+use crate::params::{Kinematics, Params, is_front, side_sign};
+use crate::resistance::grade_force;
 use crate::state::{Energy, Inputs, State};
-use crate::tyre::{friction_circle, lateral_force, longitudinal_force};
-use crate::wheel::{contact_velocity, slip_angle, slip_ratio, spin_acceleration};
+use crate::tyre::{LongitudinalTyre, friction_circle, lateral_force, longitudinal_force};
+use crate::wheel::{ContactVelocity, contact_velocity, slip_angle, slip_ratio};
 
 /// Power terms of the energy balance [W] (spec vehicle §6.5 #10); they are the derivatives of
 /// [`Energy`]. Along the exact solution dE_kin/dt = drive − slip − drag − rolling − friction − grade.
@@ -64,6 +64,104 @@ pub struct Diagnostics {
     pub powers: Powers,
 }
 
+/// Everything [`rhs`] needs that does not depend on the state, computed once: the parameter-derived
+/// constants (wheel positions, static loads, load-transfer and resistance factors, J_i, G² f_v,
+/// grade force) and the sin/cos of the road-wheel angles held over one control period (spec
+/// vehicle §7: the steering is held, so the projection of §1/§2.2 is evaluated once per period
+/// instead of once per RK4 stage).
+///
+/// Every value is computed with exactly the operations [`rhs`] uses, so [`rhs_with`] gives the
+/// same bits as [`rhs`] for the same wheel angles.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RhsContext {
+    p: Params,
+    delta_wheel: [f64; 4],
+    /// (sin δ_i, cos δ_i), or (0, 1) in linear kinematics.
+    sin_cos_delta: [(f64, f64); 4],
+    /// Body-frame wheel positions (x_i, y_i) [m].
+    pos: [(f64, f64); 4],
+    /// Static normal loads per front and per rear wheel, M g cos θ L_r/(2L), M g cos θ L_f/(2L) [N].
+    fz_static: (f64, f64),
+    /// M h [kg·m].
+    mass_height: f64,
+    /// 2L [m].
+    two_wheelbase: f64,
+    /// 2 t_w [m].
+    two_track: f64,
+    /// ½ ρ S_f C_d [kg/m].
+    drag_factor: f64,
+    /// C_rr R_w [m].
+    rolling_factor: f64,
+    /// J_i [kg·m²].
+    spin_inertia: f64,
+    /// G² f_v [N·m·s/rad].
+    wheel_friction: f64,
+    /// M g sin θ [N].
+    grade_force: f64,
+    /// Cornering stiffness per wheel [N/rad].
+    cornering: [f64; 4],
+}
+
+impl RhsContext {
+    /// The constants of `p` with the road-wheel angles `delta_wheel` [rad] held (spec vehicle §7).
+    pub fn new(p: &Params, delta_wheel: &[f64; 4]) -> Self {
+        let l = p.wheelbase_m();
+        let mg = p.mass_kg * p.gravity_mps2 * math::cos(p.grade_rad);
+        let mut ctx = Self {
+            p: *p,
+            delta_wheel: [0.0; 4],
+            sin_cos_delta: [(0.0, 1.0); 4],
+            pos: core::array::from_fn(|i| p.wheel_position_m(i)),
+            fz_static: (mg * p.lr_m / (2.0 * l), mg * p.lf_m / (2.0 * l)),
+            mass_height: p.mass_kg * p.cg_height_m,
+            two_wheelbase: 2.0 * l,
+            two_track: 2.0 * p.track_width_m,
+            drag_factor: 0.5 * p.air_density_kgpm3 * p.frontal_area_m2 * p.drag_coeff,
+            rolling_factor: p.rolling_coeff * p.wheel_radius_m,
+            spin_inertia: p.wheel_spin_inertia_kgm2(),
+            wheel_friction: p.wheel_friction_nms(),
+            grade_force: grade_force(p),
+            cornering: core::array::from_fn(|i| p.cornering_stiffness_npr(i)),
+        };
+        ctx.set_steering(delta_wheel);
+        ctx
+    }
+
+    /// Holds new road-wheel angles `delta_wheel` [rad] (one sin/cos per wheel, spec vehicle §7).
+    #[inline]
+    pub fn set_steering(&mut self, delta_wheel: &[f64; 4]) {
+        self.delta_wheel = *delta_wheel;
+        self.sin_cos_delta = match self.p.kinematics {
+            Kinematics::Exact => core::array::from_fn(|i| math::sin_cos(delta_wheel[i])),
+            Kinematics::Linear => [(0.0, 1.0); 4],
+        };
+    }
+
+    /// The parameters.
+    #[inline]
+    pub fn params(&self) -> &Params {
+        &self.p
+    }
+
+    /// The held road-wheel angles δ_i [rad].
+    #[inline]
+    pub fn delta_wheel(&self) -> &[f64; 4] {
+        &self.delta_wheel
+    }
+
+    /// [`crate::load_transfer::normal_loads`] from the stored constants (same operations, same bits).
+    #[inline(always)]
+    fn normal_loads(&self, ax_f: f64, ay_f: f64) -> [f64; 4] {
+        let (front, rear) = self.fz_static;
+        let dx = self.mass_height * ax_f / self.two_wheelbase;
+        let dy = self.mass_height * ay_f / self.two_track;
+        core::array::from_fn(|i| {
+            let fz = if is_front(i) { front - dx } else { rear + dx } + side_sign(i) * dy;
+            math::max(fz, 0.0)
+        })
+    }
+}
+
 /// The vehicle ODE right-hand side (spec vehicle §1 body, §2 wheels, §3 tyres and loads, §4
 /// resistances): returns dx/dt as a [`State`] (whose `energy` field holds the [`Powers`]) and the
 /// [`Diagnostics`]. Cannot fail; pure and deterministic (fixed summation order, libm only).
@@ -72,58 +170,93 @@ pub struct Diagnostics {
 /// α (§3.2); F_x0 = F_z μ_x(κ) (§3.1), F_y0 = C_α α; friction circle (§3.3); T_load = R_w F_x + M_rr
 /// (§2.1); J_i dΩ/dt = T_drive − T_load − G² f_v Ω (§2.1, Decision 7). Body: §1 with drag and grade
 /// (§4); dâ/dt = (Σf/M − â)/τ_lt (§3.4).
+///
+/// Inside an integrator with held inputs prefer [`rhs_with`] / [`derivative_with`] and one
+/// [`RhsContext`] per period: same bits, without the per-call constants and steering sin/cos.
 pub fn rhs(p: &Params, s: &State, inp: &Inputs) -> (State, Diagnostics) {
-    let mut dg = Diagnostics { fz_n: normal_loads(p, s.ax_f, s.ay_f), ..Diagnostics::default() };
+    rhs_with(&RhsContext::new(p, &inp.delta_wheel), s, &inp.wheel_torque)
+}
+
+/// [`rhs`] with the constants and held wheel angles of `ctx` and the wheel drive torques
+/// `wheel_torque` = G·T_em,i [N·m] (spec vehicle §7). Bit-identical to [`rhs`].
+pub fn rhs_with(ctx: &RhsContext, s: &State, wheel_torque: &[f64; 4]) -> (State, Diagnostics) {
+    rhs_core(ctx, s, wheel_torque)
+}
+
+/// The derivative of [`rhs_with`] without the [`Diagnostics`] (the RK4 stages that only need dx/dt,
+/// spec vehicle §7). Bit-identical to `rhs_with(..).0`.
+pub fn derivative_with(ctx: &RhsContext, s: &State, wheel_torque: &[f64; 4]) -> State {
+    rhs_core(ctx, s, wheel_torque).0
+}
+
+#[inline(always)]
+fn rhs_core(ctx: &RhsContext, s: &State, wheel_torque: &[f64; 4]) -> (State, Diagnostics) {
+    let p = &ctx.p;
+    let mut dg = Diagnostics { fz_n: ctx.normal_loads(s.ax_f, s.ay_f), ..Diagnostics::default() };
     let rw = p.wheel_radius_m;
     let v_eps = p.slip_speed_floor_mps;
     let mut body_f = [(0.0, 0.0); 4];
-    let mut pos = [(0.0, 0.0); 4];
     let mut d_wheel = [0.0; 4];
     let mut slip_p = [0.0; 4];
     let mut drive_p = [0.0; 4];
     let mut roll_p = [0.0; 4];
     let mut fric_p = [0.0; 4];
+    let pos = &ctx.pos;
+    // The wheels are evaluated phase by phase (all contact velocities and slips, then each
+    // transcendental function for the four wheels in a row): the four chains are independent, so
+    // this only reorders them — every value is computed with the same operations as wheel by wheel.
+    let (s_psi, c_psi) = math::sin_cos(s.psi);
+    let cv: [ContactVelocity; 4] =
+        core::array::from_fn(|i| contact_velocity(s.vx, s.vy, s.r, pos[i].0, pos[i].1, ctx.sin_cos_delta[i]));
+    let kappa: [f64; 4] = core::array::from_fn(|i| slip_ratio(rw * s.wheel_speed[i], cv[i].u_mps, v_eps));
+    let alpha: [f64; 4] =
+        core::array::from_fn(|i| slip_angle(p.kinematics, cv[i], ctx.delta_wheel[i], s.vx, v_eps));
+    let fx0: [f64; 4] = match p.longitudinal_tyre {
+        LongitudinalTyre::MagicFormula => {
+            // magic_formula (§3.1), F_x0 = F_z D sin(C atan(Bκ − E(Bκ − atan Bκ))).
+            let (b, c, d, e) = (p.mf_b, p.mf_c, p.friction_coeff, p.mf_e);
+            let bk: [f64; 4] = core::array::from_fn(|i| b * kappa[i]);
+            let a1: [f64; 4] = core::array::from_fn(|i| math::atan(bk[i]));
+            let a2: [f64; 4] = core::array::from_fn(|i| math::atan(bk[i] - e * (bk[i] - a1[i])));
+            let mu: [f64; 4] = core::array::from_fn(|i| d * math::sin(c * a2[i]));
+            core::array::from_fn(|i| dg.fz_n[i] * mu[i])
+        }
+        _ => core::array::from_fn(|i| longitudinal_force(p, kappa[i], dg.fz_n[i])),
+    };
+    // rolling_moment (§4) with C_rr R_w stored.
+    let th: [f64; 4] = core::array::from_fn(|i| math::tanh(rw * s.wheel_speed[i] / p.rolling_smoothing_mps));
     for i in 0..4 {
-        let delta = inp.delta_wheel[i];
-        let sc = match p.kinematics {
-            Kinematics::Exact => math::sin_cos(delta),
-            Kinematics::Linear => (0.0, 1.0),
-        };
-        pos[i] = p.wheel_position_m(i);
-        let cv = contact_velocity(s.vx, s.vy, s.r, pos[i].0, pos[i].1, sc);
+        let sc = ctx.sin_cos_delta[i];
+        let cv = cv[i];
         let omega = s.wheel_speed[i];
         let fz = dg.fz_n[i];
-        let kappa = slip_ratio(rw * omega, cv.u_mps, v_eps);
-        let alpha = slip_angle(p.kinematics, cv, delta, s.vx, v_eps);
-        let f = friction_circle(
-            p.friction_coeff,
-            fz,
-            longitudinal_force(p, kappa, fz),
-            lateral_force(p.cornering_stiffness_npr(i), alpha),
-        );
-        let mrr = rolling_moment(p, fz, omega);
+        let f = friction_circle(p.friction_coeff, fz, fx0[i], lateral_force(ctx.cornering[i], alpha[i]));
+        let mrr = ctx.rolling_factor * fz * th[i];
         let t_load = rw * f.fx_n + mrr;
-        d_wheel[i] = spin_acceleration(p, inp.wheel_torque[i], t_load, omega);
+        // spin_acceleration (§2.1) with G² f_v and J_i stored.
+        d_wheel[i] = (wheel_torque[i] - t_load - ctx.wheel_friction * omega) / ctx.spin_inertia;
         body_f[i] = body::to_body(f.fx_n, f.fy_n, sc);
         slip_p[i] = f.fx_n * (rw * omega - cv.u_mps) - f.fy_n * cv.w_mps;
-        drive_p[i] = inp.wheel_torque[i] * omega;
+        drive_p[i] = wheel_torque[i] * omega;
         roll_p[i] = mrr * omega;
-        fric_p[i] = p.wheel_friction_nms() * omega * omega;
+        fric_p[i] = ctx.wheel_friction * omega * omega;
         dg.fx_n[i] = f.fx_n;
         dg.fy_n[i] = f.fy_n;
-        dg.slip_ratio[i] = kappa;
-        dg.slip_angle_rad[i] = alpha;
+        dg.slip_ratio[i] = kappa[i];
+        dg.slip_angle_rad[i] = alpha[i];
         dg.friction_use[i] = f.friction_use;
         dg.load_torque_nm[i] = t_load;
         dg.rolling_moment_nm[i] = mrr;
         dg.contact_u_mps[i] = cv.u_mps;
         dg.contact_w_mps[i] = cv.w_mps;
     }
-    let bf = BodyForces::sum(&body_f, &pos);
-    let (ax, ay) = body::accelerations(p, &bf, s.vx);
+    let bf = BodyForces::sum(&body_f, pos);
+    // aero_drag (§4) with ½ρS_fC_d stored; body::accelerations with drag and grade force reused.
+    let drag = ctx.drag_factor * s.vx * math::abs(s.vx);
+    let (ax, ay) = ((bf.fx_n - drag - ctx.grade_force) / p.mass_kg, bf.fy_n / p.mass_kg);
     let (dvx, dvy, dr) = body::velocity_rates(p, ax, ay, bf.mz_nm, s.vx, s.vy, s.r);
-    let (dx, dy) = body::position_rates(s.vx, s.vy, s.psi);
-    let drag = aero_drag(p, s.vx);
+    // body::position_rates (§1) with sin/cos ψ from above.
+    let (dx, dy) = (s.vx * c_psi - s.vy * s_psi, s.vx * s_psi + s.vy * c_psi);
     let pair = |a: &[f64; 4]| (a[0] + a[2]) + (a[1] + a[3]);
     let powers = Powers {
         drive_w: pair(&drive_p),
@@ -131,7 +264,7 @@ pub fn rhs(p: &Params, s: &State, inp: &Inputs) -> (State, Diagnostics) {
         drag_w: drag * s.vx,
         rolling_w: pair(&roll_p),
         friction_w: pair(&fric_p),
-        grade_w: grade_force(p) * s.vx,
+        grade_w: ctx.grade_force * s.vx,
     };
     dg.ax_mps2 = ax;
     dg.ay_mps2 = ay;
@@ -158,4 +291,30 @@ pub fn rhs(p: &Params, s: &State, inp: &Inputs) -> (State, Diagnostics) {
         },
     };
     (ds, dg)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The held-input entry points give the bits of [`rhs`] (the coupled integrator relies on it).
+    #[test]
+    fn held_context_matches_rhs_bit_for_bit() {
+        let p = Params::paper();
+        let mut s = State::rolling(&p, 20.0);
+        s.vy = -0.105;
+        s.r = 0.087;
+        s.psi = 0.3;
+        s.ax_f = 0.08;
+        s.ay_f = 1.74;
+        s.wheel_speed = [68.3, 68.2, 67.9, 67.8];
+        let mut ctx = RhsContext::new(&p, &[0.0; 4]);
+        for delta in [0.0, 0.02, -0.05] {
+            let inp = Inputs::from_steering(&p, delta, [23.0, 18.0, 22.0, 17.0]);
+            ctx.set_steering(&inp.delta_wheel);
+            let (ds, dg) = rhs(&p, &s, &inp);
+            assert_eq!(rhs_with(&ctx, &s, &inp.wheel_torque), (ds, dg));
+            assert_eq!(derivative_with(&ctx, &s, &inp.wheel_torque), ds);
+        }
+    }
 }

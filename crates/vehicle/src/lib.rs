@@ -64,7 +64,7 @@ pub mod tyre;
 pub mod wheel;
 
 pub use differential::{EdMode, SideRefs, side_refs};
-pub use dynamics::{Diagnostics, Powers, rhs};
+pub use dynamics::{Diagnostics, Powers, RhsContext, derivative_with, rhs, rhs_with};
 pub use error::ParamError;
 pub use integrate::{rk4_step, rk4_step_with};
 pub use params::{Kinematics, Params};
