@@ -31,21 +31,26 @@ fn dtc_step(c: &mut Criterion) {
     };
     let mut ctrl =
         DriveController::new(&settings, HysteresisTable::new(0.002, 0.5, ZeroVectorMode::MinSwitching));
-    let mut k = 0u32;
-    c.bench_function("dtc_control_step_f64 (estimator+SMC+MTPA+table)", |b| {
-        b.iter(|| {
-            k = k.wrapping_add(1);
-            let th = (k % 1000) as f64 * 6.283e-3;
-            let inp = DriveInputs {
+    // Inputs precomputed (a rotating current, cycling voltages) so the loop times the controller only.
+    let inputs: Vec<DriveInputs<f64>> = (0..1000)
+        .map(|k| {
+            let th = k as f64 * 6.283e-3;
+            DriveInputs {
                 i_ab: AlphaBeta::new(20.0 * pmsm::Real::cos(th), 20.0 * pmsm::Real::sin(th)),
-                v_prev: SwitchState::ACTIVE[(k % 6) as usize].voltage(400.0),
+                v_prev: SwitchState::ACTIVE[k % 6].voltage(400.0),
                 theta_elec: th,
                 speed_mech: 399.0,
                 speed_ref: 400.0,
                 accel_ref: 0.0,
                 speed_elec: 1197.0,
-            };
-            black_box(ctrl.update(black_box(&inp)))
+            }
+        })
+        .collect();
+    let mut k = 0usize;
+    c.bench_function("dtc_control_step_f64 (estimator+SMC+MTPA+table)", |b| {
+        b.iter(|| {
+            k = (k + 1) % inputs.len();
+            black_box(ctrl.update(black_box(&inputs[k])))
         })
     });
 }
@@ -102,12 +107,21 @@ fn controller_parts(c: &mut Criterion) {
     });
     // MRAS update.
     let mut mras = observer::Mras::new(observer::MrasParams::<f64>::for_motor(&m)).unwrap();
+    let samples: Vec<(AlphaBeta<f64>, AlphaBeta<f64>)> = (0..1000)
+        .map(|j| {
+            let th = j as f64 * 6.283e-3;
+            (
+                AlphaBeta::new(20.0 * pmsm::Real::cos(th), 20.0 * pmsm::Real::sin(th)),
+                SwitchState::ACTIVE[j % 6].voltage(400.0),
+            )
+        })
+        .collect();
+    let mut j = 0usize;
     c.bench_function("mras_update_f64", |b| {
         b.iter(|| {
-            k = k.wrapping_add(1);
-            let th = (k % 1000) as f64 * 6.283e-3;
-            let i = AlphaBeta::new(20.0 * pmsm::Real::cos(th), 20.0 * pmsm::Real::sin(th));
-            black_box(mras.update(black_box(i), SwitchState::ACTIVE[(k % 6) as usize].voltage(400.0)))
+            j = (j + 1) % samples.len();
+            let (i, v) = samples[j];
+            black_box(mras.update(black_box(i), black_box(v)))
         })
     });
     // SMC speed-loop update.
