@@ -12,6 +12,7 @@ mod errors;
 mod result;
 mod simulation;
 mod training;
+mod vehicle_simulation;
 
 use convert::config_text;
 use errors::guarded;
@@ -112,6 +113,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(training::load_dtnc_weights, m)?)?;
     m.add_class::<RunResult>()?;
     m.add_class::<Simulation>()?;
+    m.add_class::<vehicle_simulation::VehicleSimulation>()?;
     let x = errors::exceptions(py)?;
     m.add("EvtractionError", x.base.bind(py))?;
     m.add("ConfigError", x.config.bind(py))?;

@@ -821,6 +821,10 @@ pub struct Test2Sim {
     step_ns: u64,
     n_sub: u32,
     trace: Trace,
+    /// Steering override δ [rad] (Python experiments); `None` = the scenario timeline.
+    steer_override: Option<f64>,
+    /// Vehicle speed-reference override v* [m/s]; `None` = the scenario timeline.
+    speed_override: Option<f64>,
     i_limit: f64,
     // metrics
     straight_vx: Stats,
@@ -940,6 +944,8 @@ impl Test2Sim {
             step_ns,
             n_sub: c.n_sub,
             trace: Trace::new(SIGNALS.to_vec(), cfg.output.decimation),
+            steer_override: None,
+            speed_override: None,
             i_limit: 20.0 * cfg.motor.i_max_a,
             straight_vx: Stats::default(),
             straight_err: Stats::default(),
@@ -985,6 +991,17 @@ impl Test2Sim {
     pub fn state(&self) -> &CoupledState {
         &self.x
     }
+
+    /// Overrides the steering angle δ [rad] from the next step on (`None`: back to the timeline).
+    pub fn set_steering(&mut self, delta_rad: Option<f64>) {
+        self.steer_override = delta_rad;
+    }
+
+    /// Overrides the vehicle speed reference v* [m/s] from the next step on (`None`: back to the
+    /// timeline).
+    pub fn set_speed_ref(&mut self, v_mps: Option<f64>) {
+        self.speed_override = v_mps;
+    }
     /// The trace so far.
     pub fn trace(&self) -> &Trace {
         &self.trace
@@ -1002,8 +1019,8 @@ impl Test2Sim {
         let g = p.gear_ratio;
         let pp = m.motor.p();
         // 1. Timeline and ED from the integer tick (vehicle §5.2, §6.2).
-        let delta = self.sc.steering(k, self.step_ns);
-        let v_ref = self.sc.speed_ref(k, self.step_ns);
+        let delta = self.steer_override.unwrap_or_else(|| self.sc.steering(k, self.step_ns));
+        let v_ref = self.speed_override.unwrap_or_else(|| self.sc.speed_ref(k, self.step_ns));
         let refs = vehicle::side_refs(p, v_ref, delta, self.sc.ed_mode);
         let motor_ref = [g * refs.right, g * refs.left];
         // 2. Sample the machines at t_k.
