@@ -6,6 +6,7 @@ use dtc::{
     ControllerModel, DriveController, DriveInputs, DriveSettings, FluxEstimatorKind, HysteresisTable,
     SmcParams, ZeroVectorMode,
 };
+use evtraction::Stepper;
 use pmsm::{AlphaBeta, Machine, MechParams, MotorParams, SwitchState, rk4_step};
 use std::hint::black_box;
 use std::time::Duration;

@@ -11,6 +11,7 @@ mod convert;
 mod errors;
 mod result;
 mod simulation;
+mod stepped;
 mod training;
 mod vehicle_simulation;
 

@@ -1,10 +1,10 @@
 //! `VehicleSimulation`: Test 2 stepped from Python (adapter over `evtraction::test2::Test2Sim`),
 //! with steering and speed-reference setters for one's own manoeuvres.
 
-use crate::convert::{config_text, json_to_py};
-use crate::errors::{config_error, guarded, panic_error};
-use crate::result::{RunResult, signal_map, trace_arrays};
-use evtraction::scenario::RunOutput;
+use crate::convert::config_text;
+use crate::errors::{config_error, guarded};
+use crate::result::RunResult;
+use crate::stepped::Stepped;
 use evtraction::test2::{Test2Sim, load_config};
 use numpy::PyArray1;
 use pyo3::prelude::*;
@@ -18,8 +18,7 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 /// period (20 µs); stepping ``steps_total`` times records the trace of ``run("test2", ...)``.
 #[pyclass(module = "evtraction_rs")]
 pub(crate) struct VehicleSimulation {
-    sim: Test2Sim,
-    poisoned: bool,
+    core: Stepped<Test2Sim>,
 }
 
 #[pymethods]
@@ -33,19 +32,13 @@ impl VehicleSimulation {
     ) -> PyResult<Self> {
         let text = config_text(py, config, overrides)?;
         let r = catch_unwind(AssertUnwindSafe(|| load_config(&text, &[]).and_then(Test2Sim::new)));
-        Ok(Self { sim: guarded(py, r)?, poisoned: false })
+        Ok(Self { core: Stepped::new(guarded(py, r)?) })
     }
 
-    /// Advances ``n`` control periods (default 1), without the GIL.
+    /// Advances ``n`` control periods (default 1); long batches run without the GIL.
     #[pyo3(signature = (n=1))]
     fn step(&mut self, py: Python<'_>, n: u64) -> PyResult<()> {
-        if self.poisoned {
-            return Err(panic_error(py, Box::new("this VehicleSimulation was left in an unknown state")));
-        }
-        let sim = &mut self.sim;
-        let r = py.detach(|| catch_unwind(AssertUnwindSafe(|| sim.step_n(n))));
-        self.poisoned = r.is_err();
-        guarded(py, r)
+        self.core.advance(py, n)
     }
 
     /// Steers δ [rad] (front-axle reference angle, ISO: positive = left) from the next step on;
@@ -61,7 +54,7 @@ impl VehicleSimulation {
                 format!("steering must be finite, |δ| ≤ 0.5 rad (got {d})"),
             ));
         }
-        self.sim.set_steering(delta_rad);
+        self.core.sim.set_steering(delta_rad);
         Ok(())
     }
 
@@ -78,14 +71,14 @@ impl VehicleSimulation {
                 format!("speed_ref must be in [0, 60] m/s (got {v})"),
             ));
         }
-        self.sim.set_speed_ref(v_mps);
+        self.core.sim.set_speed_ref(v_mps);
         Ok(())
     }
 
     /// The vehicle state as float64 ``[vx, vy, r, x, y, psi, w1, w2, w3, w4]``: body velocities
     /// [m/s], yaw rate [rad/s], position [m], heading [rad], wheel (= motor, G = 1) speeds [rad/s].
     fn state<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        let v = &self.sim.state().vehicle;
+        let v = &self.core.sim.state().vehicle;
         let w = v.wheel_speed;
         PyArray1::from_slice(py, &[v.vx, v.vy, v.r, v.x, v.y, v.psi, w[0], w[1], w[2], w[3]])
     }
@@ -93,64 +86,49 @@ impl VehicleSimulation {
     /// Simulated time [s].
     #[getter]
     fn time(&self) -> f64 {
-        self.sim.time_s()
+        self.core.sim.time_s()
     }
 
     /// Control steps taken so far.
     #[getter]
     fn step_index(&self) -> u64 {
-        self.sim.step_index()
+        self.core.sim.step_index()
     }
 
     /// Control steps of the full scenario.
     #[getter]
     fn steps_total(&self) -> u64 {
-        self.sim.steps_total()
+        self.core.sim.steps_total()
     }
 
     /// Metrics of the run so far (keys of ``run("test2").metrics``).
     fn metrics<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let v = serde_json::to_value(self.sim.metrics())
-            .map_err(|e| panic_error(py, Box::new(format!("metrics do not serialise: {e}"))))?;
-        json_to_py(py, &v)
+        self.core.metrics(py)
     }
 
     /// The kept trace rows so far: signal name → float64 array (a copy).
     fn trace<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        trace_arrays(py, self.sim.trace(), false)
+        self.core.trace(py)
     }
 
     /// Signal name → SI unit.
     #[getter]
     fn units<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        signal_map(py, self.sim.trace(), |s| s.unit)
+        self.core.units(py)
     }
 
     /// sha256 (hex) of the full-resolution trace so far.
     #[getter]
     fn digest(&self) -> String {
-        self.sim.trace().digest()
+        self.core.digest()
     }
 
     /// A snapshot of the run so far as a ``Result``.
-    fn result(&self, py: Python<'_>) -> PyResult<RunResult> {
-        let metrics = serde_json::to_value(self.sim.metrics())
-            .map_err(|e| panic_error(py, Box::new(format!("metrics do not serialise: {e}"))))?;
-        let digest = self.sim.trace().digest();
-        Ok(RunResult::new(RunOutput {
-            scenario: "test2".into(),
-            metrics,
-            trace: self.sim.trace().clone(),
-            digest,
-        }))
+    fn result(&self) -> RunResult {
+        self.core.result()
     }
 
     fn __repr__(&self) -> String {
-        format!(
-            "<evtraction_rs.VehicleSimulation test2 t={:.6} s step={}/{}>",
-            self.sim.time_s(),
-            self.sim.step_index(),
-            self.sim.steps_total()
-        )
+        self.core.repr("VehicleSimulation")
     }
 }

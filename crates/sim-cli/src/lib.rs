@@ -18,6 +18,7 @@ pub mod open_loop;
 pub mod output;
 pub mod robustness;
 pub mod scenario;
+pub mod stepper;
 pub mod sweep;
 pub mod test1;
 pub mod test2;
@@ -25,3 +26,4 @@ pub mod trace;
 pub mod training;
 
 pub use error::{EngineError, Result};
+pub use stepper::Stepper;

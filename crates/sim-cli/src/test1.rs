@@ -430,22 +430,6 @@ impl Test1Sim {
         }
     }
 
-    /// Runs `n` control steps (stops early at an error).
-    pub fn step_n(&mut self, n: u64) -> Result<()> {
-        for _ in 0..n {
-            self.step()?;
-        }
-        Ok(())
-    }
-
-    /// Runs to the scenario end.
-    pub fn run_to_end(&mut self) -> Result<()> {
-        while self.k < self.n_end {
-            self.step()?;
-        }
-        Ok(())
-    }
-
     /// Metrics of the run so far.
     pub fn metrics(&self) -> Test1Metrics {
         Test1Metrics {
@@ -534,8 +518,30 @@ pub fn run(cfg: Test1Config) -> Result<(Test1Metrics, Trace)> {
 /// Runs Test 1 to the end with given DTNC weights.
 pub fn run_with_network(cfg: Test1Config, net: Option<nn::AnyMlp<f64>>) -> Result<(Test1Metrics, Trace)> {
     let mut sim = Test1Sim::with_network(cfg, net)?;
-    sim.run_to_end()?;
+    crate::stepper::Stepper::run_to_end(&mut sim)?;
     Ok(sim.finish())
+}
+
+impl crate::stepper::Stepper for Test1Sim {
+    const SCENARIO: &'static str = "test1";
+    fn step(&mut self) -> Result<()> {
+        Test1Sim::step(self)
+    }
+    fn step_index(&self) -> u64 {
+        Test1Sim::step_index(self)
+    }
+    fn steps_total(&self) -> u64 {
+        Test1Sim::steps_total(self)
+    }
+    fn time_s(&self) -> f64 {
+        Test1Sim::time_s(self)
+    }
+    fn trace(&self) -> &Trace {
+        Test1Sim::trace(self)
+    }
+    fn metrics_json(&self) -> serde_json::Value {
+        serde_json::to_value(self.metrics()).expect("metrics serialise")
+    }
 }
 
 #[cfg(test)]

@@ -1223,22 +1223,6 @@ impl Test2Sim {
         }
     }
 
-    /// Runs `n` control steps (stops early at an error).
-    pub fn step_n(&mut self, n: u64) -> Result<()> {
-        for _ in 0..n {
-            self.step()?;
-        }
-        Ok(())
-    }
-
-    /// Runs to the scenario end.
-    pub fn run_to_end(&mut self) -> Result<()> {
-        while self.k < self.n_end {
-            self.step()?;
-        }
-        Ok(())
-    }
-
     /// Energy terms between t = 0 and now.
     pub fn energy(&self) -> EnergyMetrics {
         let (x, x0, m, p) = (&self.x, &self.start, &self.machine, &self.p);
@@ -1335,6 +1319,28 @@ impl Test2Sim {
 /// Runs Test 2 to the end.
 pub fn run(cfg: Test2Config) -> Result<(Test2Metrics, Trace)> {
     let mut sim = Test2Sim::new(cfg)?;
-    sim.run_to_end()?;
+    crate::stepper::Stepper::run_to_end(&mut sim)?;
     Ok(sim.finish())
+}
+
+impl crate::stepper::Stepper for Test2Sim {
+    const SCENARIO: &'static str = "test2";
+    fn step(&mut self) -> Result<()> {
+        Test2Sim::step(self)
+    }
+    fn step_index(&self) -> u64 {
+        Test2Sim::step_index(self)
+    }
+    fn steps_total(&self) -> u64 {
+        Test2Sim::steps_total(self)
+    }
+    fn time_s(&self) -> f64 {
+        Test2Sim::time_s(self)
+    }
+    fn trace(&self) -> &Trace {
+        Test2Sim::trace(self)
+    }
+    fn metrics_json(&self) -> serde_json::Value {
+        serde_json::to_value(self.metrics()).expect("metrics serialise")
+    }
 }

@@ -1,0 +1,51 @@
+//! What every step-wise scenario offers (Test 1, Test 2): one control period per `step`, the trace
+//! so far, the metrics so far. Shells (Python `Simulation`, `VehicleSimulation`) are written once
+//! against this trait.
+
+use crate::error::Result;
+use crate::scenario::RunOutput;
+use crate::trace::Trace;
+
+/// A scenario advanced one control period at a time.
+pub trait Stepper {
+    /// Scenario name (`"test1"`, `"test2"`).
+    const SCENARIO: &'static str;
+    /// Advances one control period.
+    fn step(&mut self) -> Result<()>;
+    /// Control steps taken.
+    fn step_index(&self) -> u64;
+    /// Control steps of the full scenario.
+    fn steps_total(&self) -> u64;
+    /// Simulated time [s].
+    fn time_s(&self) -> f64;
+    /// The trace so far.
+    fn trace(&self) -> &Trace;
+    /// The metrics so far, as the JSON of `metrics.json`.
+    fn metrics_json(&self) -> serde_json::Value;
+
+    /// Runs `n` control steps (stops at the first error).
+    fn step_n(&mut self, n: u64) -> Result<()> {
+        for _ in 0..n {
+            self.step()?;
+        }
+        Ok(())
+    }
+
+    /// Runs to the scenario end.
+    fn run_to_end(&mut self) -> Result<()> {
+        while self.step_index() < self.steps_total() {
+            self.step()?;
+        }
+        Ok(())
+    }
+
+    /// A snapshot of the run so far (metrics, a copy of the trace, digest).
+    fn snapshot(&self) -> RunOutput {
+        RunOutput {
+            scenario: Self::SCENARIO.into(),
+            metrics: self.metrics_json(),
+            trace: self.trace().clone(),
+            digest: self.trace().digest(),
+        }
+    }
+}
