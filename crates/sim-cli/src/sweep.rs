@@ -2,7 +2,6 @@
 //! Every case is an independent deterministic run, so the results (and their digests) do not
 //! depend on the thread count; rows come back in grid order.
 
-use crate::config::set_dotted;
 use crate::error::{EngineError, Result, config_err};
 use crate::scenario;
 use rayon::prelude::*;
@@ -218,12 +217,4 @@ pub fn to_csv(rows: &[SweepRow]) -> String {
         s.push('\n');
     }
     s
-}
-
-/// Applies a case's overrides to a TOML table (exposed for shells that build configs themselves).
-pub fn apply(table: &mut toml::Table, case: &[(String, toml::Value)]) -> Result<()> {
-    for (k, v) in case {
-        set_dotted(table, k, v.clone())?;
-    }
-    Ok(())
 }

@@ -393,20 +393,21 @@ impl Test1Sim {
 
     #[inline]
     fn on_substep(&mut self, t: f64) {
-        let x = &self.x;
-        let speed = x.speed_mech;
+        let speed = self.x.speed_mech;
         self.speed.push(t, speed);
+        if !(self.pre.contains(t) || self.post.contains(t)) {
+            return;
+        }
+        let (w_ref, _) = self.speed_ref_at(t);
+        let psi = self.x.psi;
+        let i = self.machine.current_dq(psi);
+        let torque = self.machine.torque(psi);
         for w in [&mut self.pre, &mut self.post] {
             if w.contains(t) {
-                let i = self.machine.current_dq(x.psi);
-                let (w_ref, _) = match self.speed_override {
-                    Some(v) => (v, 0.0),
-                    None => self.cfg.scenario.profile.at(t, self.cfg.scenario.speed_ref_rad_s),
-                };
                 w.speed.push(speed);
                 w.speed_err.push(w_ref - speed);
-                w.torque.push(self.machine.torque(x.psi));
-                w.flux.push(x.psi.norm());
+                w.torque.push(torque);
+                w.flux.push(psi.norm());
                 w.current_sq.push(i.d * i.d + i.q * i.q);
             }
         }
