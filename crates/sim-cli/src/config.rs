@@ -361,41 +361,51 @@ impl Test1Config {
     }
 }
 
-/// Parses a TOML document over the defaults of `C`, applying `[motor] preset = …` first and the
-/// dotted `overrides` last, then validates with `validate`.
+/// Reads a config: the TOML `text` and then the dotted `overrides` are layered over `C::default()`
+/// **field by field** (a section that names one field keeps every other default of `C`, which
+/// matters where `C`'s defaults differ from a section type's own, as in Test 2), with
+/// `[motor] preset = …` replacing the default motor first. Unknown fields are errors.
 pub fn load_toml<C: Serialize + DeserializeOwned + Default>(
     text: &str,
     overrides: &[(String, toml::Value)],
 ) -> Result<C> {
-    let mut table: toml::Table =
+    let mut user: toml::Table =
         text.parse().map_err(|e: toml::de::Error| EngineError::Parse(e.to_string()))?;
     for (k, v) in overrides {
-        set_dotted(&mut table, k, v.clone())?;
+        set_dotted(&mut user, k, v.clone())?;
     }
-    apply_motor_preset(&mut table)?;
-    let c: C = table.try_into().map_err(|e: toml::de::Error| EngineError::Parse(e.to_string()))?;
-    Ok(c)
-}
-
-/// Replaces `motor.preset` (and `vehicle… motor.preset` in nested sections) by the preset's fields,
-/// under any explicitly given fields.
-fn apply_motor_preset(table: &mut toml::Table) -> Result<()> {
-    if let Some(toml::Value::Table(motor)) = table.get_mut("motor")
+    let toml::Value::Table(mut base) = toml::Value::try_from(C::default()).expect("configs serialise") else {
+        unreachable!("a config struct serialises to a table")
+    };
+    if let Some(toml::Value::Table(motor)) = user.get_mut("motor")
         && let Some(p) = motor.remove("preset")
     {
         let name = p.as_str().ok_or_else(|| config_err("motor.preset", "must be a string"))?;
         let preset = MotorParams::preset(name).ok_or_else(|| {
             config_err("motor.preset", format!("unknown preset `{name}` (table1_reproduce, table1_stated)"))
         })?;
-        let toml::Value::Table(mut base) = toml::Value::try_from(preset).expect("serialisable") else {
-            unreachable!()
-        };
-        for (k, v) in motor.iter() {
-            base.insert(k.clone(), v.clone());
-        }
-        *motor = base;
+        base.insert("motor".into(), toml::Value::try_from(preset).expect("serialisable"));
     }
-    Ok(())
+    merge(&mut base, user);
+    base.try_into().map_err(|e: toml::de::Error| EngineError::Parse(e.to_string()))
+}
+
+/// Deep merge of `over` into `base`: tables recursively, any other value replaces. A table that
+/// names a different `kind` (a tagged variant such as `flux_estimator` or `profile`) replaces the
+/// default variant whole, so none of the old variant's fields are left behind.
+fn merge(base: &mut toml::Table, over: toml::Table) {
+    for (k, v) in over {
+        match (base.get_mut(&k), v) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(o))
+                if o.get("kind").is_none() || o.get("kind") == b.get("kind") =>
+            {
+                merge(b, o)
+            }
+            (_, v) => {
+                base.insert(k, v);
+            }
+        }
+    }
 }
 
 /// Sets `a.b.c = v` in a TOML table, creating intermediate tables.
@@ -454,6 +464,18 @@ mod tests {
         let o = parse_override("control.zero_vector=classic").unwrap();
         let c: Test1Config = load_toml("", &[o]).unwrap();
         assert_eq!(c.control.zero_vector, ZeroVectorMode::Classic);
+    }
+
+    #[test]
+    fn sections_layer_over_defaults_and_variants_replace() {
+        let c: Test1Config = load_toml("[scenario.profile]\nkind = \"step\"\n", &[]).unwrap();
+        assert_eq!(c.scenario.profile, SpeedProfile::Step);
+        let c: Test1Config =
+            load_toml("[control.flux_estimator]\nkind = \"hybrid\"\ncorner_rad_s = 300.0\n", &[]).unwrap();
+        assert_eq!(c.control.flux_estimator, FluxEstimatorKind::Hybrid { corner_rad_s: 300.0 });
+        let c: Test1Config = load_toml("[scenario.profile]\naccel_rad_s2 = 1000.0\n", &[]).unwrap();
+        assert_eq!(c.scenario.profile, SpeedProfile::Ramp { accel_rad_s2: 1000.0 });
+        assert_eq!(c.scenario.t_end_s, 1.0);
     }
 
     #[test]

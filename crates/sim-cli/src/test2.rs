@@ -225,38 +225,7 @@ pub fn speed_loop_inertia_kgm2(p: &Params) -> f64 {
 /// defaults** field by field (a `[control]` table that names one field keeps the other Test 2
 /// defaults, e.g. `speed_source = "mras"`), `[motor] preset = …` first. Unknown fields are errors.
 pub fn load_config(text: &str, overrides: &[(String, toml::Value)]) -> Result<Test2Config> {
-    let mut user: toml::Table =
-        text.parse().map_err(|e: toml::de::Error| EngineError::Parse(e.to_string()))?;
-    for (k, v) in overrides {
-        crate::config::set_dotted(&mut user, k, v.clone())?;
-    }
-    let toml::Value::Table(mut base) = toml::Value::try_from(Test2Config::default()).expect("serialisable")
-    else {
-        unreachable!("a struct serialises to a table")
-    };
-    if let Some(toml::Value::Table(motor)) = user.get_mut("motor")
-        && let Some(name) = motor.remove("preset")
-    {
-        let name = name.as_str().ok_or_else(|| config_err("motor.preset", "must be a string"))?;
-        let preset = MotorParams::preset(name).ok_or_else(|| {
-            config_err("motor.preset", format!("unknown preset `{name}` (table1_reproduce, table1_stated)"))
-        })?;
-        base.insert("motor".into(), toml::Value::try_from(preset).expect("serialisable"));
-    }
-    merge(&mut base, user);
-    base.try_into().map_err(|e: toml::de::Error| EngineError::Parse(e.to_string()))
-}
-
-/// Deep merge: tables recursively, any other value replaces.
-fn merge(base: &mut toml::Table, over: toml::Table) {
-    for (k, v) in over {
-        match (base.get_mut(&k), v) {
-            (Some(toml::Value::Table(b)), toml::Value::Table(o)) => merge(b, o),
-            (_, v) => {
-                base.insert(k, v);
-            }
-        }
-    }
+    crate::config::load_toml(text, overrides)
 }
 
 impl Test2Config {
