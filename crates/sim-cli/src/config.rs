@@ -488,9 +488,8 @@ mod tests {
         assert!(c.validate().unwrap_err().to_string().contains("motor.rs_ohm"));
         let c: Test1Config = load_toml("[control]\ncontrol_period_s = 2e-3\n", &[]).unwrap();
         assert!(c.validate().unwrap_err().to_string().contains("control.control_period_s"));
-        let c: Test1Config = load_toml("[inverter]\nv_dc_v = 0\n", &[]).unwrap_or_default();
-        let _ = c; // integer 0 is a type error for f64 in TOML: reported by the parser instead
-        let e = load_toml::<Test1Config>("[inverter]\nv_dc_v = 0\n", &[]).map(|c| c.validate());
-        assert!(matches!(e, Err(_) | Ok(Err(_))));
+        // An integer 0 is accepted for an f64 field and then rejected by validation.
+        let c: Test1Config = load_toml("[inverter]\nv_dc_v = 0\n", &[]).unwrap();
+        assert!(c.validate().unwrap_err().to_string().contains("inverter.v_dc_v"));
     }
 }
