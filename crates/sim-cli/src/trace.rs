@@ -1,6 +1,132 @@
 //! Recorded signals: every control-period sample is hashed (the digest), a decimated copy is kept.
+//!
+//! The digest is the sha256 of the column names (each followed by a zero byte) and then of every
+//! full-resolution row as little-endian f64 bytes. Hashing that stream costs about as much as a
+//! third of the simulation itself, so it runs on a worker thread ([`StreamDigest`]): the step loop
+//! only copies the row's bytes into a block and hands full blocks over. sha256 is a function of the
+//! byte stream alone, so the digest is the same bits whichever thread computes it, and whatever
+//! the block size.
 
 use sha2::{Digest, Sha256};
+use std::sync::mpsc;
+use std::thread;
+
+/// Bytes gathered before a block is handed to the hashing thread.
+const BLOCK_BYTES: usize = 1 << 16;
+/// Blocks in flight before the step loop waits for the hashing thread (bounds the memory).
+const BLOCKS_IN_FLIGHT: usize = 8;
+
+enum Msg {
+    /// Hash these bytes (the buffer comes back on the recycle channel).
+    Bytes(Vec<u8>),
+    /// Reply with the hasher state after the bytes so far followed by these.
+    State(Vec<u8>, mpsc::Sender<Sha256>),
+}
+
+/// Running sha256 of a byte stream, computed on a worker thread where the machine has more than one
+/// core (inline otherwise, or if the thread cannot be started).
+struct StreamDigest {
+    pending: Vec<u8>,
+    mode: Mode,
+}
+
+enum Mode {
+    Inline(Sha256),
+    Worker {
+        tx: mpsc::SyncSender<Msg>,
+        recycled: mpsc::Receiver<Vec<u8>>,
+        handle: Option<thread::JoinHandle<()>>,
+    },
+}
+
+impl StreamDigest {
+    fn new(state: Sha256) -> Self {
+        let parallel = thread::available_parallelism().map(|n| n.get() > 1).unwrap_or(false);
+        let mode = if parallel {
+            Self::spawn(state.clone()).unwrap_or(Mode::Inline(state))
+        } else {
+            Mode::Inline(state)
+        };
+        Self { pending: Vec::with_capacity(BLOCK_BYTES + 1024), mode }
+    }
+
+    fn spawn(mut hasher: Sha256) -> Option<Mode> {
+        let (tx, rx) = mpsc::sync_channel::<Msg>(BLOCKS_IN_FLIGHT);
+        let (back_tx, recycled) = mpsc::channel::<Vec<u8>>();
+        let handle = thread::Builder::new()
+            .name("trace-digest".into())
+            .spawn(move || {
+                while let Ok(msg) = rx.recv() {
+                    match msg {
+                        Msg::Bytes(mut b) => {
+                            hasher.update(&b);
+                            b.clear();
+                            let _ = back_tx.send(b);
+                        }
+                        Msg::State(tail, reply) => {
+                            let mut h = hasher.clone();
+                            h.update(&tail);
+                            let _ = reply.send(h);
+                        }
+                    }
+                }
+            })
+            .ok()?;
+        Some(Mode::Worker { tx, recycled, handle: Some(handle) })
+    }
+
+    /// Hands the pending bytes to the hasher.
+    #[cold]
+    fn ship(&mut self) {
+        match &mut self.mode {
+            Mode::Inline(h) => {
+                h.update(&self.pending);
+                self.pending.clear();
+            }
+            Mode::Worker { tx, recycled, .. } => {
+                let next = recycled.try_recv().unwrap_or_else(|_| Vec::with_capacity(BLOCK_BYTES + 1024));
+                let full = core::mem::replace(&mut self.pending, next);
+                // The worker only stops when this side hangs up (in `drop`).
+                tx.send(Msg::Bytes(full)).expect("trace digest worker stopped");
+            }
+        }
+    }
+
+    /// The hasher state after every byte so far.
+    fn state(&self) -> Sha256 {
+        match &self.mode {
+            Mode::Inline(h) => {
+                let mut h = h.clone();
+                h.update(&self.pending);
+                h
+            }
+            Mode::Worker { tx, .. } => {
+                let (reply, answer) = mpsc::channel();
+                tx.send(Msg::State(self.pending.clone(), reply)).expect("trace digest worker stopped");
+                answer.recv().expect("trace digest worker stopped")
+            }
+        }
+    }
+}
+
+impl Clone for StreamDigest {
+    fn clone(&self) -> Self {
+        Self::new(self.state())
+    }
+}
+
+impl Drop for StreamDigest {
+    fn drop(&mut self) {
+        if let Mode::Worker { tx, handle, .. } = &mut self.mode {
+            // Hanging up ends the worker's loop.
+            let (dummy, _) = mpsc::sync_channel(0);
+            drop(core::mem::replace(tx, dummy));
+            if let Some(h) = handle.take() {
+                let _ = h.join();
+            }
+        }
+    }
+}
 
 /// One recorded signal.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -27,7 +153,7 @@ pub struct Trace {
     log_time_ns: Vec<u64>,
     decimation: u64,
     rows_seen: u64,
-    hasher: Sha256,
+    hasher: StreamDigest,
 }
 
 impl Trace {
@@ -44,7 +170,7 @@ impl Trace {
             log_time_ns: Vec::new(),
             decimation: decimation.max(1),
             rows_seen: 0,
-            hasher,
+            hasher: StreamDigest::new(hasher),
         }
     }
 
@@ -53,12 +179,11 @@ impl Trace {
     #[inline]
     pub fn record(&mut self, t_ns: u64, row: &[f64]) {
         debug_assert_eq!(row.len(), self.signals.len());
-        let mut buf = [0u8; 8 * 64];
-        for chunk in row.chunks(64) {
-            for (i, v) in chunk.iter().enumerate() {
-                buf[8 * i..8 * i + 8].copy_from_slice(&v.to_le_bytes());
-            }
-            self.hasher.update(&buf[..8 * chunk.len()]);
+        for v in row {
+            self.hasher.pending.extend_from_slice(&v.to_le_bytes());
+        }
+        if self.hasher.pending.len() >= BLOCK_BYTES {
+            self.hasher.ship();
         }
         if self.rows_seen.is_multiple_of(self.decimation) {
             for (c, v) in self.columns.iter_mut().zip(row) {
@@ -71,7 +196,7 @@ impl Trace {
 
     /// sha256 (hex) of the full-resolution trace so far.
     pub fn digest(&self) -> String {
-        let out = self.hasher.clone().finalize();
+        let out = self.hasher.state().finalize();
         out.iter().map(|b| format!("{b:02x}")).collect()
     }
 
@@ -102,5 +227,57 @@ impl Trace {
     /// True if no row was kept.
     pub fn is_empty(&self) -> bool {
         self.log_time_ns.is_empty()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn reference(names: &[&str], rows: &[Vec<f64>]) -> String {
+        let mut h = Sha256::new();
+        for n in names {
+            h.update(n.as_bytes());
+            h.update([0u8]);
+        }
+        for r in rows {
+            for v in r {
+                h.update(v.to_le_bytes());
+            }
+        }
+        h.finalize().iter().map(|b| format!("{b:02x}")).collect()
+    }
+
+    /// The digest is sha256 of the byte stream, whether it is hashed inline or on the worker, across
+    /// many block hand-overs, mid-run and after a clone that goes on separately.
+    #[test]
+    fn digest_is_sha256_of_the_stream_in_both_modes_and_through_clones() {
+        let signals = vec![sig("a_m", "m", "/x"), sig("b_s", "s", "/x"), sig("c_v", "V", "/y")];
+        let names: Vec<&str> = signals.iter().map(|s| s.name).collect();
+        let rows: Vec<Vec<f64>> = (0..9_000)
+            .map(|k| vec![k as f64 * 0.1, -(k as f64) * 0.37, f64::from_bits(k * 0x9e37_79b9)])
+            .collect();
+        for worker in [false, true] {
+            let mut t = Trace::new(signals.clone(), 7);
+            if !worker {
+                let state = t.hasher.state();
+                t.hasher = StreamDigest { pending: Vec::new(), mode: Mode::Inline(state) };
+            }
+            for (k, r) in rows.iter().enumerate().take(5_000) {
+                t.record(k as u64, r);
+            }
+            assert_eq!(t.digest(), reference(&names, &rows[..5_000]), "mid-run, worker {worker}");
+            let mut fork = t.clone();
+            for (k, r) in rows.iter().enumerate().skip(5_000) {
+                t.record(k as u64, r);
+            }
+            assert_eq!(t.digest(), reference(&names, &rows), "end, worker {worker}");
+            fork.record(0, &rows[0]);
+            let mut forked_rows = rows[..5_000].to_vec();
+            forked_rows.push(rows[0].clone());
+            assert_eq!(fork.digest(), reference(&names, &forked_rows), "fork, worker {worker}");
+            assert_eq!(t.rows_seen(), 9_000);
+            assert_eq!(t.len(), 9_000usize.div_ceil(7));
+        }
     }
 }
