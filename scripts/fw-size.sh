@@ -59,9 +59,44 @@ if [ -n "$NM" ]; then
   syms=$("$NM" "$ELF" 2>/dev/null | awk '{ print $NF }')
   soft=$(grep -E '^(__(add|sub|mul|div)df3|__aeabi_d[a-z0-9]+|__aeabi_[ul]?[il]2d|__aeabi_f2d|__(extendsfdf2|truncdfsf2))$' <<<"$syms" | sort -u | tr '\n' ' ' || true)
   if [ -n "$soft" ]; then
-    echo "soft-float double: YES ($soft)"
+    echo "soft-float double: linked ($soft)"
   else
     echo "soft-float double: no"
+  fi
+  # Which of it the controller step can reach: the direct-call graph (bl/b.w to a symbol) from
+  # `Drive::step`, from the disassembly. Initialisation (f64 parameters converted to f32 once)
+  # may use soft double; the step should not.
+  OBJDUMP=$(find_tool llvm-objdump llvm-objdump-{20,19,18,17,16,15,14} || true)
+  if [ -n "$OBJDUMP" ] && command -v python3 >/dev/null 2>&1; then
+    "$OBJDUMP" -d --no-show-raw-insn "$ELF" 2>/dev/null | python3 -c '
+import re, sys
+calls, fn = {}, None
+for line in sys.stdin:
+    m = re.match(r"^[0-9a-f]+ <(.+)>:$", line)
+    if m:
+        if not m.group(1).startswith("$"):
+            fn = m.group(1)
+            calls.setdefault(fn, set())
+        continue
+    m = re.search(r"\t(?:bl|blx|b|b\.w)\t(?:0x)?[0-9a-f]+ <([^>+]+)", line)
+    if m and fn is not None:
+        calls[fn].add(m.group(1))
+soft = re.compile(r"^(__(add|sub|mul|div)df3|__aeabi_d[a-z0-9]+|__aeabi_[ul]?[il]2d|__aeabi_f2d|__(extendsfdf2|truncdfsf2))$")
+roots = [f for f in calls if "Drive4step" in f]
+seen, todo = set(roots), list(roots)
+while todo:
+    for g in calls.get(todo.pop(), ()):
+        if g not in seen:
+            seen.add(g)
+            todo.append(g)
+hit = sorted(g for g in seen if soft.match(g))
+if not roots:
+    print("soft-float double in the step: not checked (Drive::step not found)")
+elif hit:
+    print("soft-float double in the step: YES (" + " ".join(hit) + ")")
+else:
+    print("soft-float double in the step: no (%d functions reachable from Drive::step)" % len(seen))
+'
   fi
   if grep -qE '__rust_alloc|__rdl_alloc|__rg_alloc' <<<"$syms"; then
     echo "heap: allocator code is linked"

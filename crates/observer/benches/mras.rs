@@ -34,11 +34,31 @@ fn bench_update<T: Real>(c: &mut Criterion, name: &str, params: MrasParams<T>) {
     });
 }
 
+/// Four independent observers updated in turn, as Test 2 runs them (one per wheel motor): one
+/// update's latency chain (ω̂ → sin/cos of the next angle → the next update's error) overlaps with
+/// the others'. Criterion reports the time of the four updates.
+fn bench_four<T: Real>(c: &mut Criterion, name: &str, params: MrasParams<T>) {
+    let data = inputs::<T>();
+    let mut m: [Mras<T>; 4] = core::array::from_fn(|_| Mras::new(params).unwrap());
+    let mut k = 0usize;
+    c.bench_function(name, |b| {
+        b.iter(|| {
+            let (i, v) = data[k & (N - 1)];
+            k = k.wrapping_add(1);
+            let i = black_box(i);
+            let v = black_box(v);
+            [m[0].update(i, v), m[1].update(i, v), m[2].update(i, v), m[3].update(i, v)]
+                .map(|e| black_box(e).speed_elec)
+        })
+    });
+}
+
 fn mras(c: &mut Criterion) {
     let p = MrasParams::<f64> { speed_elec0: 1200.0, ..Default::default() };
     bench_update(c, "mras_update_f64", p);
     bench_update(c, "mras_update_f32", p.cast::<f32>());
     bench_update(c, "mras_update_f64_zoh", MrasParams { discretisation: Discretisation::ExactZoh, ..p });
+    bench_four(c, "mras_update_f64_x4 (four observers, as in Test 2)", p);
 }
 
 fn config() -> Criterion {

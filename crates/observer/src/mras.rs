@@ -58,6 +58,8 @@ struct Coeffs<T> {
     h: T,
     /// T_s/2 \[s\].
     half_ts: T,
+    /// Series coefficients of the exact ZOH (exact ZOH only).
+    series: Series<T>,
     /// 1/p.
     inv_p: T,
     /// Low-pass coefficient 1 − e^{−T_s/τ} (1 when τ = 0).
@@ -123,6 +125,7 @@ impl<T: Real> Mras<T> {
             exp_m_ts: (-(T::HALF * (a + b) * params.ts_s)).exp(),
             h: T::HALF * (a - b),
             half_ts: T::HALF * params.ts_s,
+            series: Series::new(),
             inv_p: T::ONE / m.pole_pairs,
             lpf_alpha,
             speed_elec_max: m.pole_pairs * params.speed_mech_max,
@@ -383,40 +386,55 @@ fn small_sin_cos<T: Real>(phi: T) -> (T, T) {
     }
 }
 
+/// 1/(2n)!, n = 0..=9.
+const INV_EVEN: [f64; 10] = [
+    1.0,
+    1.0 / 2.0,
+    1.0 / 24.0,
+    1.0 / 720.0,
+    1.0 / 40_320.0,
+    1.0 / 3_628_800.0,
+    1.0 / 479_001_600.0,
+    1.0 / 87_178_291_200.0,
+    1.0 / 20_922_789_888_000.0,
+    1.0 / 6_402_373_705_728_000.0,
+];
+/// 1/(2n+1)!, n = 0..=9.
+const INV_ODD: [f64; 10] = [
+    1.0,
+    1.0 / 6.0,
+    1.0 / 120.0,
+    1.0 / 5_040.0,
+    1.0 / 362_880.0,
+    1.0 / 39_916_800.0,
+    1.0 / 6_227_020_800.0,
+    1.0 / 1_307_674_368_000.0,
+    1.0 / 355_687_428_096_000.0,
+    1.0 / 121_645_100_408_832_000.0,
+];
+/// The power-series coefficients of [`cosh_sinhc`] in the scalar type, converted once when the
+/// observer is built (so the f32 step converts no f64 constant at run time).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Series<T> {
+    even: [T; 10],
+    odd: [T; 10],
+}
+
+impl<T: Real> Series<T> {
+    fn new() -> Self {
+        Self { even: INV_EVEN.map(T::from_f64), odd: INV_ODD.map(T::from_f64) }
+    }
+}
+
 /// (C, S) = (cosh √z, sinh √z / √z), continued analytically to z < 0 (cos, sin/x).
 /// Power series for |z| ≤ 1 (truncation < 10⁻¹⁸), closed forms otherwise.
-fn cosh_sinhc<T: Real>(z: T) -> (T, T) {
+fn cosh_sinhc<T: Real>(z: T, series: &Series<T>) -> (T, T) {
     if z.abs() <= T::ONE {
-        // Horner over n = 9..0 with 1/(2n)! and 1/(2n+1)!.
-        const INV_EVEN: [f64; 10] = [
-            1.0,
-            1.0 / 2.0,
-            1.0 / 24.0,
-            1.0 / 720.0,
-            1.0 / 40_320.0,
-            1.0 / 3_628_800.0,
-            1.0 / 479_001_600.0,
-            1.0 / 87_178_291_200.0,
-            1.0 / 20_922_789_888_000.0,
-            1.0 / 6_402_373_705_728_000.0,
-        ];
-        const INV_ODD: [f64; 10] = [
-            1.0,
-            1.0 / 6.0,
-            1.0 / 120.0,
-            1.0 / 5_040.0,
-            1.0 / 362_880.0,
-            1.0 / 39_916_800.0,
-            1.0 / 6_227_020_800.0,
-            1.0 / 1_307_674_368_000.0,
-            1.0 / 355_687_428_096_000.0,
-            1.0 / 121_645_100_408_832_000.0,
-        ];
         let mut c = T::ZERO;
         let mut s = T::ZERO;
         for n in (0..10).rev() {
-            c = c * z + T::from_f64(INV_EVEN[n]);
-            s = s * z + T::from_f64(INV_ODD[n]);
+            c = c * z + series.even[n];
+            s = s * z + series.odd[n];
         }
         (c, s)
     } else if z > T::ZERO {
@@ -437,7 +455,7 @@ fn cosh_sinhc<T: Real>(z: T) -> (T, T) {
 /// Γ = A⁻¹ (e^{AT} − I) B, det A = ab + ω² > 0.
 #[inline]
 fn zoh_step<T: Real>(k: &Coeffs<T>, ts: T, w: T, im: Dq<T>, vp: Dq<T>) -> Dq<T> {
-    let (c, sx) = cosh_sinhc((k.h * k.h - w * w) * ts * ts);
+    let (c, sx) = cosh_sinhc((k.h * k.h - w * w) * ts * ts, &k.series);
     let es = k.exp_m_ts * ts * sx;
     let ec = k.exp_m_ts * c;
     let wr = w * k.r;
@@ -536,7 +554,7 @@ mod tests {
             "{x:?} {exact_step:?}"
         );
         for z in [-1.0, -0.3, 0.5, 1.0, 1.5, -2.0] {
-            let (c, s) = cosh_sinhc(z);
+            let (c, s) = cosh_sinhc(z, &Series::new());
             let (c2, s2) = if z > 0.0 {
                 let x: f64 = Real::sqrt(z);
                 (0.5 * (Real::exp(x) + Real::exp(-x)), 0.5 * (Real::exp(x) - Real::exp(-x)) / x)
@@ -547,7 +565,7 @@ mod tests {
             assert!((c - c2).abs() < 1e-15 && (s - s2).abs() < 1e-15, "{z}");
         }
         // Tiny z: the series is 1 + z/2 and 1 + z/6 to rounding.
-        let (c, s) = cosh_sinhc(1e-9);
+        let (c, s) = cosh_sinhc(1e-9, &Series::new());
         assert!((c - (1.0 + 0.5e-9)).abs() < 1e-16 && (s - (1.0 + 1e-9 / 6.0)).abs() < 1e-16);
         for phi in [-0.1, -0.03, 0.0, 1e-9, 0.07, 0.1, 0.2] {
             let (s, c) = small_sin_cos(phi);

@@ -52,13 +52,13 @@ impl<T: Real> ObserverModel<T> {
         }
     }
 
-    /// Validates every field: all finite and > 0.
+    /// Validates every field: all finite and > 0 (checked in `T`, so an f32 build computes no f64).
     pub fn validate(&self) -> Result<(), ParamError> {
-        positive("observer.model.rs_ohm", self.rs_ohm.to_f64())?;
-        positive("observer.model.ld_h", self.ld_h.to_f64())?;
-        positive("observer.model.lq_h", self.lq_h.to_f64())?;
-        positive("observer.model.flux_pm_wb", self.flux_pm_wb.to_f64())?;
-        positive("observer.model.pole_pairs", self.pole_pairs.to_f64())?;
+        positive("observer.model.rs_ohm", self.rs_ohm)?;
+        positive("observer.model.ld_h", self.ld_h)?;
+        positive("observer.model.lq_h", self.lq_h)?;
+        positive("observer.model.flux_pm_wb", self.flux_pm_wb)?;
+        positive("observer.model.pole_pairs", self.pole_pairs)?;
         Ok(())
     }
 }
@@ -180,30 +180,29 @@ impl<T: Real> MrasParams<T> {
         }
     }
 
-    /// Validates every field; the error names the first offending one.
+    /// Validates every field; the error names the first offending one. The checks run in `T`.
     pub fn validate(&self) -> Result<(), ParamError> {
         self.model.validate()?;
-        non_negative("observer.kp", self.kp.to_f64())?;
-        non_negative("observer.ki", self.ki.to_f64())?;
-        let ts = positive("observer.ts_s", self.ts_s.to_f64())?;
-        finite("observer.theta_elec0", self.theta_elec0.to_f64())?;
-        non_negative("observer.speed_filter_tau_s", self.speed_filter_tau_s.to_f64())?;
-        let w_max = positive("observer.speed_mech_max", self.speed_mech_max.to_f64())?;
+        non_negative("observer.kp", self.kp)?;
+        non_negative("observer.ki", self.ki)?;
+        let ts = positive("observer.ts_s", self.ts_s)?;
+        finite("observer.theta_elec0", self.theta_elec0)?;
+        non_negative("observer.speed_filter_tau_s", self.speed_filter_tau_s)?;
+        let w_max = positive("observer.speed_mech_max", self.speed_mech_max)?;
+        let p = self.model.pole_pairs;
         in_range(
             "observer.speed_elec0",
-            self.speed_elec0.to_f64(),
-            -w_max * self.model.pole_pairs.to_f64(),
-            w_max * self.model.pole_pairs.to_f64(),
+            self.speed_elec0,
+            -w_max * p,
+            w_max * p,
             "must be finite with |ω̂_e(0)| <= p·speed_mech_max",
         )?;
         if self.discretisation == Discretisation::ForwardEuler {
-            let bound =
-                euler_speed_elec_bound(&self.model.cast::<f64>(), ts) / self.model.pole_pairs.to_f64();
             in_range(
                 "observer.speed_mech_max",
                 w_max,
-                0.0,
-                bound,
+                T::ZERO,
+                euler_speed_elec_bound(&self.model, ts) / p,
                 "must keep the forward-Euler adjustable model stable: \
                  (p·speed_mech_max)² < (R_s/L_d + R_s/L_q)/ts_s − R_s²/(L_d·L_q)",
             )?;
@@ -215,11 +214,11 @@ impl<T: Real> MrasParams<T> {
 /// Largest |ω_e| \[rad/s\] for which the forward-Euler adjustable model is stable, i.e. the
 /// eigenvalues of I + T_s A(ω_e) lie inside the unit circle: 1 + T_s tr A + T_s² det A < 1 with
 /// tr A = −(R/L_d + R/L_q) and det A = R²/(L_d L_q) + ω_e² (spec motor-control §5.3). 0 if none.
-pub fn euler_speed_elec_bound(model: &ObserverModel<f64>, ts_s: f64) -> f64 {
+pub fn euler_speed_elec_bound<T: Real>(model: &ObserverModel<T>, ts_s: T) -> T {
     let a = model.rs_ohm / model.ld_h;
     let b = model.rs_ohm / model.lq_h;
     let w2 = (a + b) / ts_s - a * b;
-    if w2 > 0.0 { Real::sqrt(w2) } else { 0.0 }
+    if w2 > T::ZERO { w2.sqrt() } else { T::ZERO }
 }
 
 #[cfg(test)]

@@ -1,5 +1,6 @@
 //! Typed validation errors (no panics on user input).
 
+use crate::math::Real;
 use core::fmt;
 
 /// A parameter failed validation. `field` is the config field name (with its unit suffix).
@@ -23,43 +24,43 @@ impl fmt::Display for ParamError {
 impl core::error::Error for ParamError {}
 
 /// Checks `value` is finite and strictly positive.
-pub fn positive(field: &'static str, value: f64) -> Result<f64, ParamError> {
-    if value.is_finite() && value > 0.0 {
+pub fn positive<T: Real>(field: &'static str, value: T) -> Result<T, ParamError> {
+    if value.is_finite() && value > T::ZERO {
         Ok(value)
     } else {
-        Err(ParamError { field, value, expected: "must be a finite number > 0" })
+        Err(ParamError { field, value: value.to_f64(), expected: "must be a finite number > 0" })
     }
 }
 
 /// Checks `value` is finite and ≥ 0.
-pub fn non_negative(field: &'static str, value: f64) -> Result<f64, ParamError> {
-    if value.is_finite() && value >= 0.0 {
+pub fn non_negative<T: Real>(field: &'static str, value: T) -> Result<T, ParamError> {
+    if value.is_finite() && value >= T::ZERO {
         Ok(value)
     } else {
-        Err(ParamError { field, value, expected: "must be a finite number >= 0" })
+        Err(ParamError { field, value: value.to_f64(), expected: "must be a finite number >= 0" })
     }
 }
 
 /// Checks `value` is finite.
-pub fn finite(field: &'static str, value: f64) -> Result<f64, ParamError> {
+pub fn finite<T: Real>(field: &'static str, value: T) -> Result<T, ParamError> {
     if value.is_finite() {
         Ok(value)
     } else {
-        Err(ParamError { field, value, expected: "must be a finite number" })
+        Err(ParamError { field, value: value.to_f64(), expected: "must be a finite number" })
     }
 }
 
 /// Checks `lo <= value <= hi` (and finite).
-pub fn in_range(
+pub fn in_range<T: Real>(
     field: &'static str,
-    value: f64,
-    lo: f64,
-    hi: f64,
+    value: T,
+    lo: T,
+    hi: T,
     expected: &'static str,
-) -> Result<f64, ParamError> {
+) -> Result<T, ParamError> {
     if value.is_finite() && value >= lo && value <= hi {
         Ok(value)
     } else {
-        Err(ParamError { field, value, expected })
+        Err(ParamError { field, value: value.to_f64(), expected })
     }
 }

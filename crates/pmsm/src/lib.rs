@@ -22,6 +22,7 @@ pub mod math;
 pub mod params;
 pub mod plant;
 pub mod rk4;
+pub mod trig32;
 
 pub use error::ParamError;
 pub use frames::{Abc, AlphaBeta, Dq};

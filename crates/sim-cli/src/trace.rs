@@ -8,7 +8,7 @@
 //! the block size.
 
 use sha2::{Digest, Sha256};
-use std::sync::mpsc;
+use std::sync::{Mutex, mpsc};
 use std::thread;
 
 /// Bytes gathered before a block is handed to the hashing thread.
@@ -34,7 +34,7 @@ enum Mode {
     Inline(Sha256),
     Worker {
         tx: mpsc::SyncSender<Msg>,
-        recycled: mpsc::Receiver<Vec<u8>>,
+        recycled: Mutex<mpsc::Receiver<Vec<u8>>>,
         handle: Option<thread::JoinHandle<()>>,
     },
 }
@@ -72,7 +72,7 @@ impl StreamDigest {
                 }
             })
             .ok()?;
-        Some(Mode::Worker { tx, recycled, handle: Some(handle) })
+        Some(Mode::Worker { tx, recycled: Mutex::new(recycled), handle: Some(handle) })
     }
 
     /// Hands the pending bytes to the hasher.
@@ -84,7 +84,8 @@ impl StreamDigest {
                 self.pending.clear();
             }
             Mode::Worker { tx, recycled, .. } => {
-                let next = recycled.try_recv().unwrap_or_else(|_| Vec::with_capacity(BLOCK_BYTES + 1024));
+                let reused = recycled.get_mut().ok().and_then(|r| r.try_recv().ok());
+                let next = reused.unwrap_or_else(|| Vec::with_capacity(BLOCK_BYTES + 1024));
                 let full = core::mem::replace(&mut self.pending, next);
                 // The worker only stops when this side hangs up (in `drop`).
                 tx.send(Msg::Bytes(full)).expect("trace digest worker stopped");
