@@ -138,6 +138,21 @@ pub fn logsig<T: Real>(n: T) -> T {
     T::ONE / (T::ONE + (-n).exp())
 }
 
+/// [`logsig`] of every lane, with the exponentials evaluated together by [`Real::exp_lanes`]: the
+/// same operations (−n, eˣ, 1 + e, 1/that), so each lane has exactly the bits of `logsig(n[i])`.
+#[inline]
+pub fn logsig_lanes<T: Real, const N: usize>(n: [T; N]) -> [T; N] {
+    let mut m = n;
+    for v in m.iter_mut() {
+        *v = -*v;
+    }
+    let mut a = T::exp_lanes(m);
+    for v in a.iter_mut() {
+        *v = T::ONE / (T::ONE + *v);
+    }
+    a
+}
+
 /// A fully connected layer with `I` inputs and `O` neurons: n = W x + b.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Dense<T, const I: usize, const O: usize> {
@@ -298,6 +313,43 @@ fn init_layer<const I: usize, const O: usize>(
     l
 }
 
+/// A layer's weights stored column by column (`cols[i][o]` = w_oi), derived from a [`Dense`] for the
+/// forward pass: accumulating one column at a time into all O sums lets LLVM vectorise across
+/// neurons, while each neuron still sums its products in the order i = 0, 1, … of
+/// [`Dense::affine`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Columns<T, const I: usize, const O: usize> {
+    cols: [[T; O]; I],
+}
+
+impl<T: Real, const I: usize, const O: usize> Columns<T, I, O> {
+    fn of(d: &Dense<T, I, O>) -> Self {
+        let mut cols = [[T::ZERO; O]; I];
+        for (o, row) in d.weights.iter().enumerate() {
+            for (col, w) in cols.iter_mut().zip(row) {
+                col[o] = *w;
+            }
+        }
+        Self { cols }
+    }
+
+    /// Exactly [`Dense::affine`] of the layer these columns came from, with its `biases`:
+    /// n_o = ((0 + w_o0 x_0) + w_o1 x_1 + …) + b_o, no FMA.
+    #[inline]
+    fn affine(&self, biases: &[T; O], x: &[T; I]) -> [T; O] {
+        let mut n = [T::ZERO; O];
+        for (col, xi) in self.cols.iter().zip(x) {
+            for (n_o, w) in n.iter_mut().zip(col) {
+                *n_o += *w * *xi;
+            }
+        }
+        for (n_o, b) in n.iter_mut().zip(biases) {
+            *n_o += *b;
+        }
+        n
+    }
+}
+
 /// The DTNC network NI-10-10-3 (spec §7.1): logsig hidden layers, purelin output, with its input
 /// scaling (spec §7.2). `NI` = 3 (raw angle, 183 parameters) or 4 (sin/cos, 193 parameters).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -306,6 +358,11 @@ pub struct Mlp<T, const NI: usize> {
     l2: Dense<T, HIDDEN, HIDDEN>,
     l3: Dense<T, HIDDEN, OUTPUTS>,
     scaling: InputScaling<T>,
+    /// The three weight matrices again, column-major, for [`Mlp::forward_full`] (always derived
+    /// from `l1`, `l2`, `l3` by [`Mlp::assemble`]).
+    c1: Columns<T, NI, HIDDEN>,
+    c2: Columns<T, HIDDEN, HIDDEN>,
+    c3: Columns<T, HIDDEN, OUTPUTS>,
 }
 
 /// The paper's 3-10-10-3 net with the raw angle input (spec §7.1).
@@ -331,7 +388,17 @@ impl<T: Real, const NI: usize> Mlp<T, NI> {
         l1.check_finite(1)?;
         l2.check_finite(2)?;
         l3.check_finite(3)?;
-        Ok(Self { l1, l2, l3, scaling })
+        Ok(Self::assemble(l1, l2, l3, scaling))
+    }
+
+    /// The net of these (already validated) layers, with the column-major copies derived.
+    fn assemble(
+        l1: Dense<T, NI, HIDDEN>,
+        l2: Dense<T, HIDDEN, HIDDEN>,
+        l3: Dense<T, HIDDEN, OUTPUTS>,
+        scaling: InputScaling<T>,
+    ) -> Self {
+        Self { c1: Columns::of(&l1), c2: Columns::of(&l2), c3: Columns::of(&l3), l1, l2, l3, scaling }
     }
 
     /// Builds a net from raw layer arrays trained elsewhere (e.g. PyTorch `nn.Linear` weights of
@@ -442,21 +509,19 @@ impl<T: Real, const NI: usize> Mlp<T, NI> {
     /// Converts to another scalar type, e.g. the f64-trained net to f32 for the MCU (each value
     /// rounded to nearest).
     pub fn cast<U: Real>(&self) -> Mlp<U, NI> {
-        Mlp { l1: self.l1.cast(), l2: self.l2.cast(), l3: self.l3.cast(), scaling: self.scaling.cast() }
+        Mlp::assemble(self.l1.cast(), self.l2.cast(), self.l3.cast(), self.scaling.cast())
     }
 
     /// Hidden activations and outputs for normalised inputs `x` (used by training).
+    ///
+    /// Bit for bit `a1 = logsig(l1.affine(x))`, `a2 = logsig(l2.affine(a1))`, `y = l3.affine(a2)`
+    /// neuron by neuron; the sums run over column-major copies of the weights (same order of
+    /// accumulation per neuron) and the logsigs of a layer share one [`logsig_lanes`].
     #[inline]
     pub fn forward_full(&self, x: &[T; NI]) -> ([T; HIDDEN], [T; HIDDEN], [T; OUTPUTS]) {
-        let mut a1 = self.l1.affine(x);
-        for a in a1.iter_mut() {
-            *a = logsig(*a);
-        }
-        let mut a2 = self.l2.affine(&a1);
-        for a in a2.iter_mut() {
-            *a = logsig(*a);
-        }
-        let y = self.l3.affine(&a2);
+        let a1 = logsig_lanes(self.c1.affine(&self.l1.biases, x));
+        let a2 = logsig_lanes(self.c2.affine(&self.l2.biases, &a1));
+        let y = self.c3.affine(&self.l3.biases, &a2);
         (a1, a2, y)
     }
 
@@ -613,6 +678,75 @@ mod tests {
             Mlp::<f64, 3>::init(InitScheme::Xavier, 1, bad),
             Err(WeightsError::Scaling { field: "h_torque_nm", .. })
         ));
+    }
+
+    /// The forward pass as it was written before the lane form: row-major sums and scalar logsig.
+    fn reference_forward<T: Real, const NI: usize>(
+        net: &Mlp<T, NI>,
+        x: &[T; NI],
+    ) -> ([T; HIDDEN], [T; HIDDEN], [T; OUTPUTS]) {
+        let a1 = net.layer1().affine(x).map(logsig);
+        let a2 = net.layer2().affine(&a1).map(logsig);
+        (a1, a2, net.layer3().affine(&a2))
+    }
+
+    fn same_bits<T: Real, const N: usize>(a: &[T; N], b: &[T; N]) -> bool {
+        a.iter().zip(b).all(|(p, q)| p.to_f64().to_bits() == q.to_f64().to_bits())
+    }
+
+    /// `forward_full` gives exactly the bits of the reference, in f64 and f32, for both encodings,
+    /// ordinary inputs and inputs far outside the normalised range (saturated logsigs, exp
+    /// overflow/underflow lanes, NaN).
+    fn check_forward_bits<T: Real, const NI: usize>(seed: u64) {
+        let mut g = SplitMix64::new(seed);
+        for scheme in [InitScheme::NguyenWidrow, InitScheme::Xavier] {
+            let net = Mlp::<f64, NI>::init(scheme, seed, InputScaling::default()).unwrap().cast::<T>();
+            for n in 0..20_000 {
+                let scale = match n % 4 {
+                    0 => 1.0,
+                    1 => 30.0,
+                    2 => 1e3,
+                    _ => 1e-12,
+                };
+                let mut x = [T::ZERO; NI];
+                for v in x.iter_mut() {
+                    *v = T::from_f64(scale * g.next_symmetric());
+                }
+                if n % 1000 == 999 {
+                    x[0] = T::from_f64(f64::NAN);
+                }
+                let (a1, a2, y) = net.forward_full(&x);
+                let (r1, r2, ry) = reference_forward(&net, &x);
+                assert!(same_bits(&a1, &r1) && same_bits(&a2, &r2) && same_bits(&y, &ry), "{x:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn forward_is_bit_identical_to_scalar_reference() {
+        check_forward_bits::<f64, 3>(11);
+        check_forward_bits::<f64, 4>(12);
+        check_forward_bits::<f32, 3>(13);
+        check_forward_bits::<f32, 4>(14);
+    }
+
+    #[test]
+    fn logsig_lanes_matches_logsig() {
+        let mut g = SplitMix64::new(99);
+        for _ in 0..20_000 {
+            let mut n = [0.0f64; HIDDEN];
+            for v in n.iter_mut() {
+                *v = 800.0 * g.next_symmetric() * g.next_f64() * g.next_f64();
+            }
+            assert!(same_bits(&logsig_lanes(n), &n.map(logsig)), "{n:?}");
+            let nf = n.map(|v| v as f32);
+            assert!(same_bits(&logsig_lanes(nf), &nf.map(logsig)), "{nf:?}");
+        }
+        let specials =
+            [0.0, -0.0, f64::INFINITY, f64::NEG_INFINITY, f64::NAN, 710.0, -710.0, 746.0, -746.0, 1e-300];
+        assert!(same_bits(&logsig_lanes(specials), &specials.map(logsig)));
+        let specials = specials.map(|v| v as f32);
+        assert!(same_bits(&logsig_lanes(specials), &specials.map(logsig)));
     }
 
     #[test]

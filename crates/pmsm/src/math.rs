@@ -2,8 +2,12 @@
 //!
 //! Every `sin`, `cos`, `sqrt`, `atan2`, `exp` of the project goes through the pure-Rust `libm`
 //! crate, so that a run gives the same bits on any machine and on the microcontroller (spec
-//! motor-control, "Decisions": bit-exact everywhere). `clippy.toml` forbids the inherent `f64`/`f32`
-//! methods everywhere else.
+//! motor-control, "Decisions": bit-exact everywhere). [`Real::exp_lanes`] uses `fastlibm`, which
+//! returns libm's bits exactly, only faster. The one exception is sin/cos in **f32**: libm's
+//! `sinf`/`cosf` work in double precision internally, which would put soft-float double routines
+//! into the Cortex-M4F controller step, so f32 uses [`crate::trig32`], a single-precision kernel
+//! made of f32 IEEE operations only (the same bits on every machine too; ≤ 2.4·10⁻⁷ absolute error
+//! over a turn). `clippy.toml` forbids the inherent `f64`/`f32` methods everywhere else.
 //!
 //! [`Real`] is the scalar abstraction of the controller crates: `f64` in the simulator, `f32` on a
 //! Cortex-M4F. It is a small trait of our own rather than `nalgebra::RealField` because method
@@ -61,6 +65,12 @@ pub trait Real:
     fn atan2(self, x: Self) -> Self;
     /// eˣ.
     fn exp(self) -> Self;
+    /// eˣ lane by lane: every lane has exactly the bits of [`Real::exp`] of that lane, but the
+    /// lanes are evaluated together (vectorised for f64 and f32 by `fastlibm`).
+    #[inline]
+    fn exp_lanes<const N: usize>(x: [Self; N]) -> [Self; N] {
+        x.map(Self::exp)
+    }
     /// ⌊x⌋.
     fn floor(self) -> Self;
     /// |x|.
@@ -146,6 +156,10 @@ impl Real for f64 {
         libm::exp(self)
     }
     #[inline]
+    fn exp_lanes<const N: usize>(x: [Self; N]) -> [Self; N] {
+        fastlibm::exp::exp_lanes(x)
+    }
+    #[inline]
     fn floor(self) -> Self {
         libm::floor(self)
     }
@@ -175,15 +189,15 @@ impl Real for f32 {
     }
     #[inline]
     fn sin(self) -> Self {
-        libm::sinf(self)
+        crate::trig32::sin_cos(self).0
     }
     #[inline]
     fn cos(self) -> Self {
-        libm::cosf(self)
+        crate::trig32::sin_cos(self).1
     }
     #[inline]
     fn sin_cos(self) -> (Self, Self) {
-        libm::sincosf(self)
+        crate::trig32::sin_cos(self)
     }
     #[inline]
     fn sqrt(self) -> Self {
@@ -196,6 +210,10 @@ impl Real for f32 {
     #[inline]
     fn exp(self) -> Self {
         libm::expf(self)
+    }
+    #[inline]
+    fn exp_lanes<const N: usize>(x: [Self; N]) -> [Self; N] {
+        fastlibm::exp::expf_lanes(x)
     }
     #[inline]
     fn floor(self) -> Self {

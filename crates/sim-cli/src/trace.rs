@@ -180,8 +180,12 @@ impl Trace {
     #[inline]
     pub fn record(&mut self, t_ns: u64, row: &[f64]) {
         debug_assert_eq!(row.len(), self.signals.len());
-        for v in row {
-            self.hasher.pending.extend_from_slice(&v.to_le_bytes());
+        let mut buf = [0u8; 8 * 32];
+        for chunk in row.chunks(32) {
+            for (b, v) in buf.chunks_exact_mut(8).zip(chunk) {
+                b.copy_from_slice(&v.to_le_bytes());
+            }
+            self.hasher.pending.extend_from_slice(&buf[..8 * chunk.len()]);
         }
         if self.hasher.pending.len() >= BLOCK_BYTES {
             self.hasher.ship();

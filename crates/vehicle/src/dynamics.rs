@@ -8,7 +8,7 @@ use crate::params::{Kinematics, Params, is_front, side_sign};
 use crate::resistance::grade_force;
 use crate::state::{Energy, Inputs, State};
 use crate::tyre::{LongitudinalTyre, friction_circle, lateral_force, longitudinal_force};
-use crate::wheel::{ContactVelocity, contact_velocity, slip_angle, slip_ratio};
+use crate::wheel::{ContactVelocity, contact_velocity, slip_angles, slip_ratio};
 
 /// Power terms of the energy balance [W] (spec vehicle §6.5 #10); they are the derivatives of
 /// [`Energy`]. Along the exact solution dE_kin/dt = drive − slip − drag − rolling − friction − grade.
@@ -180,19 +180,28 @@ pub fn rhs(p: &Params, s: &State, inp: &Inputs) -> (State, Diagnostics) {
 /// [`rhs`] with the constants and held wheel angles of `ctx` and the wheel drive torques
 /// `wheel_torque` = G·T_em,i [N·m] (spec vehicle §7). Bit-identical to [`rhs`].
 pub fn rhs_with(ctx: &RhsContext, s: &State, wheel_torque: &[f64; 4]) -> (State, Diagnostics) {
-    rhs_core(ctx, s, wheel_torque)
+    let mut dg = Diagnostics::default();
+    let ds = rhs_core(ctx, s, wheel_torque, Some(&mut dg));
+    (ds, dg)
 }
 
 /// The derivative of [`rhs_with`] without the [`Diagnostics`] (the RK4 stages that only need dx/dt,
 /// spec vehicle §7). Bit-identical to `rhs_with(..).0`.
 pub fn derivative_with(ctx: &RhsContext, s: &State, wheel_torque: &[f64; 4]) -> State {
-    rhs_core(ctx, s, wheel_torque).0
+    rhs_core(ctx, s, wheel_torque, None)
 }
 
+/// The right-hand side; fills every field of `diag` if given (the derivative does not depend on
+/// it, and without it nothing of the [`Diagnostics`] is built).
 #[inline(always)]
-fn rhs_core(ctx: &RhsContext, s: &State, wheel_torque: &[f64; 4]) -> (State, Diagnostics) {
+fn rhs_core(
+    ctx: &RhsContext,
+    s: &State,
+    wheel_torque: &[f64; 4],
+    mut diag: Option<&mut Diagnostics>,
+) -> State {
     let p = &ctx.p;
-    let mut dg = Diagnostics { fz_n: ctx.normal_loads(s.ax_f, s.ay_f), ..Diagnostics::default() };
+    let fz_n = ctx.normal_loads(s.ax_f, s.ay_f);
     let rw = p.wheel_radius_m;
     let v_eps = p.slip_speed_floor_mps;
     let mut body_f = [(0.0, 0.0); 4];
@@ -205,31 +214,32 @@ fn rhs_core(ctx: &RhsContext, s: &State, wheel_torque: &[f64; 4]) -> (State, Dia
     // The wheels are evaluated phase by phase (all contact velocities and slips, then each
     // transcendental function for the four wheels in a row): the four chains are independent, so
     // this only reorders them — every value is computed with the same operations as wheel by wheel.
+    // The four-wheel atan, sin and tanh phases are evaluated together (math::atan4, math::sin4,
+    // math::tanh4: the bits of the scalar libm calls).
     let (s_psi, c_psi) = math::sin_cos(s.psi);
     let cv: [ContactVelocity; 4] =
         core::array::from_fn(|i| contact_velocity(s.vx, s.vy, s.r, pos[i].0, pos[i].1, ctx.sin_cos_delta[i]));
     let kappa: [f64; 4] = core::array::from_fn(|i| slip_ratio(rw * s.wheel_speed[i], cv[i].u_mps, v_eps));
-    let alpha: [f64; 4] =
-        core::array::from_fn(|i| slip_angle(p.kinematics, cv[i], ctx.delta_wheel[i], s.vx, v_eps));
+    let alpha = slip_angles(p.kinematics, &cv, &ctx.delta_wheel, s.vx, v_eps);
     let fx0: [f64; 4] = match p.longitudinal_tyre {
         LongitudinalTyre::MagicFormula => {
             // magic_formula (§3.1), F_x0 = F_z D sin(C atan(Bκ − E(Bκ − atan Bκ))).
             let (b, c, d, e) = (p.mf_b, p.mf_c, p.friction_coeff, p.mf_e);
             let bk: [f64; 4] = core::array::from_fn(|i| b * kappa[i]);
-            let a1: [f64; 4] = core::array::from_fn(|i| math::atan(bk[i]));
-            let a2: [f64; 4] = core::array::from_fn(|i| math::atan(bk[i] - e * (bk[i] - a1[i])));
-            let mu: [f64; 4] = core::array::from_fn(|i| d * math::sin(c * a2[i]));
-            core::array::from_fn(|i| dg.fz_n[i] * mu[i])
+            let a1 = math::atan4(bk);
+            let a2 = math::atan4(core::array::from_fn(|i| bk[i] - e * (bk[i] - a1[i])));
+            let sn = math::sin4(core::array::from_fn(|i| c * a2[i]));
+            core::array::from_fn(|i| fz_n[i] * (d * sn[i]))
         }
-        _ => core::array::from_fn(|i| longitudinal_force(p, kappa[i], dg.fz_n[i])),
+        _ => core::array::from_fn(|i| longitudinal_force(p, kappa[i], fz_n[i])),
     };
     // rolling_moment (§4) with C_rr R_w stored.
-    let th: [f64; 4] = core::array::from_fn(|i| math::tanh(rw * s.wheel_speed[i] / p.rolling_smoothing_mps));
+    let th = math::tanh4(core::array::from_fn(|i| rw * s.wheel_speed[i] / p.rolling_smoothing_mps));
     for i in 0..4 {
         let sc = ctx.sin_cos_delta[i];
         let cv = cv[i];
         let omega = s.wheel_speed[i];
-        let fz = dg.fz_n[i];
+        let fz = fz_n[i];
         let f = friction_circle(p.friction_coeff, fz, fx0[i], lateral_force(ctx.cornering[i], alpha[i]));
         let mrr = ctx.rolling_factor * fz * th[i];
         let t_load = rw * f.fx_n + mrr;
@@ -240,15 +250,17 @@ fn rhs_core(ctx: &RhsContext, s: &State, wheel_torque: &[f64; 4]) -> (State, Dia
         drive_p[i] = wheel_torque[i] * omega;
         roll_p[i] = mrr * omega;
         fric_p[i] = ctx.wheel_friction * omega * omega;
-        dg.fx_n[i] = f.fx_n;
-        dg.fy_n[i] = f.fy_n;
-        dg.slip_ratio[i] = kappa[i];
-        dg.slip_angle_rad[i] = alpha[i];
-        dg.friction_use[i] = f.friction_use;
-        dg.load_torque_nm[i] = t_load;
-        dg.rolling_moment_nm[i] = mrr;
-        dg.contact_u_mps[i] = cv.u_mps;
-        dg.contact_w_mps[i] = cv.w_mps;
+        if let Some(dg) = diag.as_deref_mut() {
+            dg.fx_n[i] = f.fx_n;
+            dg.fy_n[i] = f.fy_n;
+            dg.slip_ratio[i] = kappa[i];
+            dg.slip_angle_rad[i] = alpha[i];
+            dg.friction_use[i] = f.friction_use;
+            dg.load_torque_nm[i] = t_load;
+            dg.rolling_moment_nm[i] = mrr;
+            dg.contact_u_mps[i] = cv.u_mps;
+            dg.contact_w_mps[i] = cv.w_mps;
+        }
     }
     let bf = BodyForces::sum(&body_f, pos);
     // aero_drag (§4) with ½ρS_fC_d stored; body::accelerations with drag and grade force reused.
@@ -266,12 +278,15 @@ fn rhs_core(ctx: &RhsContext, s: &State, wheel_torque: &[f64; 4]) -> (State, Dia
         friction_w: pair(&fric_p),
         grade_w: ctx.grade_force * s.vx,
     };
-    dg.ax_mps2 = ax;
-    dg.ay_mps2 = ay;
-    dg.drag_n = drag;
-    dg.body = bf;
-    dg.powers = powers;
-    let ds = State {
+    if let Some(dg) = diag {
+        dg.fz_n = fz_n;
+        dg.ax_mps2 = ax;
+        dg.ay_mps2 = ay;
+        dg.drag_n = drag;
+        dg.body = bf;
+        dg.powers = powers;
+    }
+    State {
         vx: dvx,
         vy: dvy,
         r: dr,
@@ -289,8 +304,7 @@ fn rhs_core(ctx: &RhsContext, s: &State, wheel_torque: &[f64; 4]) -> (State, Dia
             friction_j: powers.friction_w,
             grade_j: powers.grade_w,
         },
-    };
-    (ds, dg)
+    }
 }
 
 #[cfg(test)]

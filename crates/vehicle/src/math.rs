@@ -4,11 +4,21 @@
 //! `libm` crate, so a run gives the same bits on any machine (spec vehicle, Decision 5).
 //! `clippy.toml` forbids the inherent `f64` methods everywhere else. All functions take and return
 //! plain `f64` (the vehicle model is a simulator-side crate, f64 only).
+//!
+//! [`sin`], [`sin_cos`], [`sin4`] and [`atan4`] use `fastlibm`, which performs libm's own
+//! operations in line (and, for the four-wheel versions, lane-wise) and so returns libm's bits
+//! exactly, only faster.
 
-/// sin x (x in rad) (libm; spec vehicle Decision 5).
+/// sin x (x in rad) (= `libm::sin` bit for bit, via `fastlibm`; spec vehicle Decision 5).
 #[inline]
 pub fn sin(x: f64) -> f64 {
-    libm::sin(x)
+    fastlibm::trig::sin(x)
+}
+
+/// sin of four values at once, lane i = [`sin`]`(x[i])` bit for bit (`fastlibm` lanes).
+#[inline]
+pub fn sin4(x: [f64; 4]) -> [f64; 4] {
+    fastlibm::trig::sin_lanes(x)
 }
 
 /// cos x (x in rad) (libm; spec vehicle Decision 5).
@@ -17,10 +27,11 @@ pub fn cos(x: f64) -> f64 {
     libm::cos(x)
 }
 
-/// (sin x, cos x) (x in rad) (libm; spec vehicle Decision 5).
+/// (sin x, cos x) (x in rad) (= `libm::sincos` bit for bit, via `fastlibm`; spec vehicle
+/// Decision 5).
 #[inline]
 pub fn sin_cos(x: f64) -> (f64, f64) {
-    libm::sincos(x)
+    fastlibm::trig::sin_cos(x)
 }
 
 /// tan x (x in rad) (libm; spec vehicle Decision 5).
@@ -35,6 +46,12 @@ pub fn atan(x: f64) -> f64 {
     libm::atan(x)
 }
 
+/// atan of four values at once, lane i = [`atan`]`(x[i])` bit for bit (`fastlibm` lanes).
+#[inline]
+pub fn atan4(x: [f64; 4]) -> [f64; 4] {
+    fastlibm::atan::atan_lanes(x)
+}
+
 /// atan2(y, x): the angle of the vector (x, y), in (−π, π] rad (libm; spec vehicle Decision 5).
 #[inline]
 pub fn atan2(y: f64, x: f64) -> f64 {
@@ -45,6 +62,23 @@ pub fn atan2(y: f64, x: f64) -> f64 {
 #[inline]
 pub fn tanh(x: f64) -> f64 {
     libm::tanh(x)
+}
+
+/// tanh of four values at once, lane i = [`tanh`]`(x[i])` bit for bit.
+///
+/// libm's tanh returns sgn x·(1 − 0/|x|) = ±1 exactly for |x| > 20 (high word of |x| above
+/// `0x40340000`), without calling expm1; when all four lanes are there (the rolling-resistance
+/// smoothing tanh(R_wΩ/v_s) of a moving wheel, v_s = 0.05 m/s) this gives ±1 directly, otherwise
+/// it calls libm for each lane.
+#[inline]
+pub fn tanh4(x: [f64; 4]) -> [f64; 4] {
+    // |x| ≥ the first double with high word 0x40340001; false for NaN.
+    const SATURATED: f64 = f64::from_bits(0x4034_0001_0000_0000);
+    if x.iter().all(|&v| abs(v) >= SATURATED) {
+        x.map(|v| if v < 0.0 { -1.0 } else { 1.0 })
+    } else {
+        x.map(libm::tanh)
+    }
 }
 
 /// √x (libm; spec vehicle Decision 5).
@@ -102,5 +136,40 @@ mod tests {
         assert_eq!(max(1.0, -2.0), 1.0);
         assert_eq!(sqrt(4.0), 2.0);
         assert_eq!(atan2(1.0, 0.0), core::f64::consts::FRAC_PI_2);
+    }
+
+    /// The fastlibm-backed functions give libm's bits (fastlibm's own tests cover millions of
+    /// inputs; this checks the wiring).
+    #[test]
+    fn fast_paths_are_libm_bits() {
+        let xs = [0.0, -0.0, 1e-9, 0.3, -0.44, 0.9, -1.7, 2.9, -6.0, 123.4, -4567.8, 3e7, f64::NAN];
+        for &x in &xs {
+            assert_eq!(sin(x).to_bits(), libm::sin(x).to_bits());
+            let (s, c) = sin_cos(x);
+            let (ls, lc) = libm::sincos(x);
+            assert_eq!((s.to_bits(), c.to_bits()), (ls.to_bits(), lc.to_bits()));
+        }
+        let near20 = f64::from_bits(0x4034_0001_0000_0000);
+        let tanh_in = [
+            [21.0, -400.0, 1e300, f64::INFINITY],
+            [near20, -near20, 21.0, -1e10],
+            [near20, -near20, f64::from_bits(near20.to_bits() - 1), 30.0],
+            [-f64::INFINITY, 25.0, f64::NAN, -22.0],
+            [0.3, -0.7, 5.0, 20.0],
+        ];
+        for a in tanh_in {
+            let t = tanh4(a);
+            for i in 0..4 {
+                assert_eq!(t[i].to_bits(), libm::tanh(a[i]).to_bits(), "{}", a[i]);
+            }
+        }
+        for w in xs.windows(4) {
+            let a = [w[0], w[1], w[2], w[3]];
+            let (at, sn) = (atan4(a), sin4(a));
+            for i in 0..4 {
+                assert_eq!(at[i].to_bits(), libm::atan(a[i]).to_bits());
+                assert_eq!(sn[i].to_bits(), libm::sin(a[i]).to_bits());
+            }
+        }
     }
 }

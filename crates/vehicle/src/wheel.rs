@@ -55,6 +55,27 @@ pub fn slip_angle(kinematics: Kinematics, cv: ContactVelocity, delta: f64, vx: f
     }
 }
 
+/// [`slip_angle`] of the four wheels (code order) at once, bit-identical lane by lane; in exact
+/// kinematics the four atan are evaluated together ([`math::atan4`]).
+#[inline(always)]
+pub fn slip_angles(
+    kinematics: Kinematics,
+    cv: &[ContactVelocity; 4],
+    delta: &[f64; 4],
+    vx: f64,
+    floor_mps: f64,
+) -> [f64; 4] {
+    match kinematics {
+        Kinematics::Exact => {
+            let q = core::array::from_fn(|i| cv[i].w_mps / math::max(math::abs(cv[i].u_mps), floor_mps));
+            math::atan4(q).map(|a| -a)
+        }
+        Kinematics::Linear => {
+            core::array::from_fn(|i| slip_angle(kinematics, cv[i], delta[i], vx, floor_mps))
+        }
+    }
+}
+
 /// Wheel spin acceleration dΩ/dt = (T_drive − T_load − G²f_vΩ)/J_i [rad/s²] (spec vehicle §2.1,
 /// Decision 7), with `drive_torque_nm` = G·T_em on the wheel, `load_torque_nm` = R_w F_x + M_rr,
 /// `wheel_speed` Ω [rad/s].
@@ -77,6 +98,23 @@ mod tests {
         // Speed is preserved by the rotation.
         let sp2 = (vx + d * r) * (vx + d * r) + (vy + lf * r) * (vy + lf * r);
         assert!((cv.u_mps * cv.u_mps + cv.w_mps * cv.w_mps - sp2).abs() < 1e-12);
+    }
+
+    #[test]
+    fn slip_angles_match_slip_angle_bit_for_bit() {
+        let cv = [
+            ContactVelocity { u_mps: 20.1, w_mps: -0.31 },
+            ContactVelocity { u_mps: -3.0, w_mps: 2.5 },
+            ContactVelocity { u_mps: 0.01, w_mps: 0.2 },
+            ContactVelocity { u_mps: 15.0, w_mps: 0.0 },
+        ];
+        let delta = [0.03, 0.0, -0.02, 0.0];
+        for k in [Kinematics::Exact, Kinematics::Linear] {
+            let all = slip_angles(k, &cv, &delta, 19.0, 0.5);
+            for i in 0..4 {
+                assert_eq!(all[i].to_bits(), slip_angle(k, cv[i], delta[i], 19.0, 0.5).to_bits());
+            }
+        }
     }
 
     #[test]
