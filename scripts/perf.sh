@@ -23,9 +23,15 @@ done
 
 start=$(date +%s)
 echo "== criterion benchmarks"
+log=$(mktemp)
 for p in evtraction-benches fastlibm nn observer vehicle; do
-  cargo bench -p "$p" "${quick[@]}" 2>&1 | grep -E '^[A-Za-z].*time:|^ +time:|^[a-z_]' | grep -v '^Benchmarking' || true
+  echo "   cargo bench -p $p"
+  if ! cargo bench -p "$p" "${quick[@]}" >"$log" 2>&1; then
+    tail -n 40 "$log" >&2
+    exit 1
+  fi
 done
+rm -f "$log"
 
 echo "== whole scenarios through the CLI (release build, outputs written; best of 3)"
 cargo build --release -p sim-cli >/dev/null 2>&1
