@@ -167,6 +167,29 @@ fn whole_test1(c: &mut Criterion) {
             sim.step().unwrap()
         })
     });
+    // One shared-inverter controller (two MRAS, two flux estimators, master selection, the master's
+    // SMC + MTPA + DTC), taken from Test 2 after the launch, fed a rotating current pair.
+    let mut pair = sim.drive(0).expect("Test 2 has two drives").clone();
+    let pair_inputs: Vec<evtraction::mmsi::MmsiInputs> = (0..1000)
+        .map(|k| {
+            let th = 3.0 * 6.8 * 20e-6 * k as f64;
+            let i = |a: f64| AlphaBeta::new(18.0 * pmsm::Real::cos(a), 18.0 * pmsm::Real::sin(a));
+            evtraction::mmsi::MmsiInputs {
+                i_ab: [i(th + 1.9), i(th + 1.9 + 0.002)],
+                theta_elec: [th, th + 0.002],
+                speed_mech: [6.8, 6.8],
+                speed_ref: 6.8,
+                accel_ref: 0.0,
+            }
+        })
+        .collect();
+    let mut k = 0usize;
+    g.bench_function("master_slave_pair_update (one inverter, two machines)", |b| {
+        b.iter(|| {
+            k = (k + 1) % pair_inputs.len();
+            black_box(pair.update(black_box(&pair_inputs[k])))
+        })
+    });
     g.finish();
 }
 

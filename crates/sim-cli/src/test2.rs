@@ -960,6 +960,10 @@ impl Test2Sim {
     pub fn state(&self) -> &CoupledState {
         &self.x
     }
+    /// The master–slave drive of inverter `side` (0 = A, right: M1, M2; 1 = B, left: M3, M4).
+    pub fn drive(&self, side: usize) -> Option<&MmsiDrive> {
+        self.drives.get(side)
+    }
 
     /// Overrides the steering angle δ [rad] from the next step on (`None`: back to the timeline).
     pub fn set_steering(&mut self, delta_rad: Option<f64>) {
