@@ -242,22 +242,7 @@ mod tests {
     use super::*;
     use std::vec::Vec;
 
-    /// xorshift64* — deterministic, no dependency.
-    struct Rng(u64);
-    impl Rng {
-        fn next(&mut self) -> u64 {
-            let mut x = self.0;
-            x ^= x >> 12;
-            x ^= x << 25;
-            x ^= x >> 27;
-            self.0 = x;
-            x.wrapping_mul(0x2545_f491_4f6c_dd1d)
-        }
-        /// Uniform in [0, 1).
-        fn unit(&mut self) -> f64 {
-            (self.next() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-        }
-    }
+    use crate::testing::Rng;
 
     fn check_one(x: f64, got: f64) {
         let want = libm::atan(x);
@@ -293,23 +278,7 @@ mod tests {
     /// ±0, subnormals, the extremes, ±∞, NaNs, and every threshold of the algorithm ± 16 ulp.
     fn edge_cases() -> Vec<f64> {
         let mut v = Vec::new();
-        let special = [
-            0.0,
-            f64::MIN_POSITIVE,
-            f64::from_bits(1),
-            f64::from_bits(0x000f_ffff_ffff_ffff),
-            f64::MAX,
-            f64::INFINITY,
-            f64::NAN,
-            f64::from_bits(0x7ff0_0000_0000_0001),
-            f64::from_bits(0x7ff8_dead_beef_0001),
-            1.0,
-            0.5,
-            1.5,
-            2.0,
-            1e300,
-            1e20,
-        ];
+        let special = crate::testing::SPECIAL_F64.into_iter().chain([1.0, 0.5, 1.5, 2.0, 1e300, 1e20]);
         for s in special {
             v.push(s);
             v.push(-s);

@@ -134,36 +134,7 @@ fn exp_lane(x: f64) -> f64 {
 /// are passed to `libm::exp`.
 #[inline]
 pub fn exp_lanes<const N: usize>(x: [f64; N]) -> [f64; N] {
-    let mut out = [0.0; N];
-    let mut any_slow = false;
-    let mut xs = x.chunks_exact(W64);
-    let mut os = out.chunks_exact_mut(W64);
-    for (ob, xb) in os.by_ref().zip(xs.by_ref()) {
-        for (o, &xi) in ob.iter_mut().zip(xb) {
-            any_slow |= !in_fast_range64(xi);
-            // A slow lane computes garbage here (float operations cannot fault) and is redone below.
-            *o = exp_lane(xi);
-        }
-    }
-    let (xr, or) = (xs.remainder(), os.into_remainder());
-    if !xr.is_empty() {
-        // The last partial block, padded with ones (a fast-path input).
-        let mut b = [1.0; W64];
-        b[..xr.len()].copy_from_slice(xr);
-        for v in b.iter_mut() {
-            any_slow |= !in_fast_range64(*v);
-            *v = exp_lane(*v);
-        }
-        or.copy_from_slice(&b[..xr.len()]);
-    }
-    if any_slow {
-        for (o, &xi) in out.iter_mut().zip(&x) {
-            if !in_fast_range64(xi) {
-                *o = libm::exp(xi);
-            }
-        }
-    }
-    out
+    crate::lanes::blocks::<f64, N, W64>(x, 1.0, in_fast_range64, exp_lane, libm::exp)
 }
 
 /// Lanes per block of the f64 loop: one SSE2 register. A whole number of blocks keeps LLVM from
@@ -252,34 +223,7 @@ fn expf_lane(x: f32) -> f32 {
 /// |x| ≥ 87.3365, ±∞ or NaN are passed to `libm::expf`.
 #[inline]
 pub fn expf_lanes<const N: usize>(x: [f32; N]) -> [f32; N] {
-    let mut out = [0.0; N];
-    let mut any_slow = false;
-    let mut xs = x.chunks_exact(W32);
-    let mut os = out.chunks_exact_mut(W32);
-    for (ob, xb) in os.by_ref().zip(xs.by_ref()) {
-        for (o, &xi) in ob.iter_mut().zip(xb) {
-            any_slow |= !in_fast_range32(xi);
-            *o = expf_lane(xi);
-        }
-    }
-    let (xr, or) = (xs.remainder(), os.into_remainder());
-    if !xr.is_empty() {
-        let mut b = [1.0; W32];
-        b[..xr.len()].copy_from_slice(xr);
-        for v in b.iter_mut() {
-            any_slow |= !in_fast_range32(*v);
-            *v = expf_lane(*v);
-        }
-        or.copy_from_slice(&b[..xr.len()]);
-    }
-    if any_slow {
-        for (o, &xi) in out.iter_mut().zip(&x) {
-            if !in_fast_range32(xi) {
-                *o = libm::expf(xi);
-            }
-        }
-    }
-    out
+    crate::lanes::blocks::<f32, N, W32>(x, 1.0, in_fast_range32, expf_lane, libm::expf)
 }
 
 /// Lanes per block of the f32 loop: one SSE2 register.
@@ -357,80 +301,44 @@ mod tests {
         }
     }
 
-    /// xorshift64* — deterministic, no dependency.
-    struct Rng(u64);
-    impl Rng {
-        fn next(&mut self) -> u64 {
-            let mut x = self.0;
-            x ^= x >> 12;
-            x ^= x << 25;
-            x ^= x >> 27;
-            self.0 = x;
-            x.wrapping_mul(0x2545_f491_4f6c_dd1d)
-        }
-        /// Uniform in [0, 1).
-        fn unit(&mut self) -> f64 {
-            (self.next() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-        }
-    }
+    use crate::testing::Rng;
 
-    /// Checks every lane of `exp_lanes` over `xs` in chunks of 10 lanes (the DTNC width) and, if
-    /// `all_widths`, also of 1, 2, 3, 4, 8 and 16 lanes; fast and fallback lanes get mixed.
-    fn check64(xs: &[f64], all_widths: bool) {
-        fn chunks<const N: usize>(xs: &[f64]) {
-            for w in xs.chunks_exact(N) {
-                let mut a = [0.0; N];
-                a.copy_from_slice(w);
-                let got = exp_lanes(a);
-                for (g, x) in got.iter().zip(&a) {
-                    let want = libm::exp(*x);
-                    assert_eq!(
-                        g.to_bits(),
-                        want.to_bits(),
-                        "exp({x:e} = {:#018x}): got {g:e}, libm {want:e}",
-                        x.to_bits()
-                    );
+    /// `fn $name(xs, all_widths)`: checks every lane of `$lanes` against `$scalar` bit for bit over
+    /// `xs` in chunks of 10 lanes (the DTNC width) and, if `all_widths`, also of 1, 2, 3, 4, 8 and
+    /// 16 lanes, so that fast and fallback lanes get mixed.
+    macro_rules! lane_checker {
+        ($name:ident, $t:ty, $lanes:ident, $scalar:path) => {
+            fn $name(xs: &[$t], all_widths: bool) {
+                fn chunks<const N: usize>(xs: &[$t]) {
+                    for w in xs.chunks_exact(N) {
+                        let mut a = [0.0; N];
+                        a.copy_from_slice(w);
+                        for (g, x) in $lanes(a).iter().zip(&a) {
+                            let want = $scalar(*x);
+                            assert_eq!(
+                                g.to_bits(),
+                                want.to_bits(),
+                                "{}({x:e} = {:#x}): got {g:e}, libm {want:e}",
+                                stringify!($scalar),
+                                x.to_bits()
+                            );
+                        }
+                    }
+                }
+                chunks::<10>(xs);
+                if all_widths {
+                    chunks::<1>(xs);
+                    chunks::<2>(xs);
+                    chunks::<3>(xs);
+                    chunks::<4>(xs);
+                    chunks::<8>(xs);
+                    chunks::<16>(xs);
                 }
             }
-        }
-        chunks::<10>(xs);
-        if all_widths {
-            chunks::<1>(xs);
-            chunks::<2>(xs);
-            chunks::<3>(xs);
-            chunks::<4>(xs);
-            chunks::<8>(xs);
-            chunks::<16>(xs);
-        }
+        };
     }
-
-    fn check32(xs: &[f32], all_widths: bool) {
-        fn chunks<const N: usize>(xs: &[f32]) {
-            for w in xs.chunks_exact(N) {
-                let mut a = [0.0; N];
-                a.copy_from_slice(w);
-                let got = expf_lanes(a);
-                for (g, x) in got.iter().zip(&a) {
-                    let want = libm::expf(*x);
-                    assert_eq!(
-                        g.to_bits(),
-                        want.to_bits(),
-                        "expf({x:e} = {:#010x}): got {g:e}, libm {want:e}",
-                        x.to_bits()
-                    );
-                }
-            }
-        }
-        chunks::<10>(xs);
-        if all_widths {
-            chunks::<1>(xs);
-            chunks::<2>(xs);
-            chunks::<3>(xs);
-            chunks::<4>(xs);
-            chunks::<8>(xs);
-            chunks::<16>(xs);
-        }
-    }
+    lane_checker!(check64, f64, exp_lanes, libm::exp);
+    lane_checker!(check32, f32, expf_lanes, libm::expf);
 
     /// Specials, every threshold of the algorithm ± a few ulps, every k boundary, both signs.
     #[test]

@@ -18,4 +18,7 @@
 
 pub mod atan;
 pub mod exp;
+mod lanes;
+#[cfg(test)]
+mod testing;
 pub mod trig;

@@ -482,25 +482,7 @@ mod tests {
     use core::f64::consts::{FRAC_PI_2, FRAC_PI_4};
     use std::vec::Vec;
 
-    /// xorshift64* — deterministic, no dependency.
-    struct Rng(u64);
-    impl Rng {
-        fn next(&mut self) -> u64 {
-            let mut x = self.0;
-            x ^= x >> 12;
-            x ^= x << 25;
-            x ^= x >> 27;
-            self.0 = x;
-            x.wrapping_mul(0x2545_f491_4f6c_dd1d)
-        }
-        /// Uniform in [0, 1).
-        fn unit(&mut self) -> f64 {
-            (self.next() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-        }
-        fn sign(&mut self) -> f64 {
-            if self.next() & 1 == 0 { 1.0 } else { -1.0 }
-        }
-    }
+    use crate::testing::Rng;
 
     /// `x` moved by `k` ulp (through zero into the negative numbers is not needed here).
     fn ulps(x: f64, k: i64) -> f64 {
@@ -555,16 +537,7 @@ mod tests {
     /// around k·π/4 (k ≤ 64) ± 64 ulp (the hard cancellations, including the third round).
     fn edge_cases() -> Vec<f64> {
         let mut v = Vec::new();
-        let special = [
-            0.0,
-            f64::MIN_POSITIVE,
-            f64::from_bits(1),
-            f64::from_bits(0x000f_ffff_ffff_ffff),
-            f64::MAX,
-            f64::INFINITY,
-            f64::NAN,
-            f64::from_bits(0x7ff0_0000_0000_0001),
-            f64::from_bits(0x7ff8_dead_beef_0001),
+        let special = crate::testing::SPECIAL_F64.into_iter().chain([
             1.0,
             1e300,
             1e7,
@@ -573,7 +546,7 @@ mod tests {
             3.141592144966125,
             3.141592979431152,
             3054214.5490637687,
-        ];
+        ]);
         for s in special {
             v.push(s);
             v.push(-s);
