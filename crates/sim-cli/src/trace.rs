@@ -35,7 +35,7 @@ enum Mode {
     Worker {
         tx: mpsc::SyncSender<Msg>,
         recycled: Mutex<mpsc::Receiver<Vec<u8>>>,
-        handle: Option<thread::JoinHandle<()>>,
+        handle: thread::JoinHandle<()>,
     },
 }
 
@@ -72,7 +72,7 @@ impl StreamDigest {
                 }
             })
             .ok()?;
-        Some(Mode::Worker { tx, recycled: Mutex::new(recycled), handle: Some(handle) })
+        Some(Mode::Worker { tx, recycled: Mutex::new(recycled), handle })
     }
 
     /// Hands the pending bytes to the hasher.
@@ -118,13 +118,12 @@ impl Clone for StreamDigest {
 
 impl Drop for StreamDigest {
     fn drop(&mut self) {
-        if let Mode::Worker { tx, handle, .. } = &mut self.mode {
+        if let Mode::Worker { tx, handle, .. } =
+            core::mem::replace(&mut self.mode, Mode::Inline(Sha256::new()))
+        {
             // Hanging up ends the worker's loop.
-            let (dummy, _) = mpsc::sync_channel(0);
-            drop(core::mem::replace(tx, dummy));
-            if let Some(h) = handle.take() {
-                let _ = h.join();
-            }
+            drop(tx);
+            let _ = handle.join();
         }
     }
 }
