@@ -266,13 +266,7 @@ mod tests {
                 }
             }
         }
-        chunks::<4>(xs);
-        if all_widths {
-            chunks::<1>(xs);
-            chunks::<2>(xs);
-            chunks::<3>(xs);
-            chunks::<8>(xs);
-        }
+        crate::testing::wheel_widths!(chunks, xs, all_widths);
     }
 
     /// ±0, subnormals, the extremes, ±∞, NaNs, and every threshold of the algorithm ± 16 ulp.

@@ -36,3 +36,18 @@ pub(crate) const SPECIAL_F64: [f64; 9] = [
     f64::from_bits(0x7ff0_0000_0000_0001),
     f64::from_bits(0x7ff8_dead_beef_0001),
 ];
+
+/// Runs the const-generic checker `$chunks::<N>(xs)` at the four-wheel width N = 4 and, when
+/// `$all_widths`, also at 1, 2, 3 and 8 lanes (fast and fallback lanes mixed differently).
+macro_rules! wheel_widths {
+    ($chunks:ident, $xs:expr, $all_widths:expr) => {{
+        $chunks::<4>($xs);
+        if $all_widths {
+            $chunks::<1>($xs);
+            $chunks::<2>($xs);
+            $chunks::<3>($xs);
+            $chunks::<8>($xs);
+        }
+    }};
+}
+pub(crate) use wheel_widths;

@@ -523,13 +523,7 @@ mod tests {
             same("sin", x, sin(x), libm::sin(x));
         }
         if lanes {
-            chunks::<4>(xs);
-            if all_widths {
-                chunks::<1>(xs);
-                chunks::<2>(xs);
-                chunks::<3>(xs);
-                chunks::<8>(xs);
-            }
+            crate::testing::wheel_widths!(chunks, xs, all_widths);
         }
     }
 
