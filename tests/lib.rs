@@ -1,6 +1,7 @@
 //! Integration tests: physics against exact solutions and reference data, Test 1 acceptance,
 //! determinism and input validation.
 
+mod digests;
 mod dtnc;
 mod open_loop_reference;
 mod robustness;

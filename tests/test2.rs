@@ -8,7 +8,7 @@ use pmsm::{AlphaBeta, Machine, MachineState, MechParams, MotorParams, rk4_step};
 use std::sync::OnceLock;
 
 /// The full 24 s `test2.paper` run, shared by the tests below (it is the expensive part).
-fn paper() -> &'static (Test2Metrics, evtraction::trace::Trace) {
+pub(crate) fn paper() -> &'static (Test2Metrics, evtraction::trace::Trace) {
     static RUN: OnceLock<(Test2Metrics, evtraction::trace::Trace)> = OnceLock::new();
     RUN.get_or_init(|| test2::run(Test2Config::preset(Variant::Paper)).expect("test2.paper runs"))
 }

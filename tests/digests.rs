@@ -1,0 +1,93 @@
+//! The four full-length runs the project ships, pinned: their trace digests (full 64 hex) and
+//! every number of their `metrics.json`, bit for bit, against `tests/golden/*.metrics.json`.
+//!
+//! A change that moves a digest says why in its commit. The metrics files were written by
+//! `sim-cli` before the architecture rework; the metrics must never move with a refactoring
+//! (only `trace_sha256` is excluded from that comparison: the trace schema is allowed to move
+//! once, with a reason, and is pinned by [`DIGESTS`]).
+
+use evtraction::config::{ControllerKind, SpeedSource, Test1Config};
+use evtraction::test1;
+use evtraction::test2::{Test2Config, Variant};
+use serde_json::Value;
+
+/// (name, sha256 of the full trace byte stream).
+const DIGESTS: [(&str, &str); 4] = [
+    ("test1_paper", "49798fdd72e658c36b5e8545d7c217ac7b21df44dc7d906d1548b2c683fc3726"),
+    ("test1_dtc_encoder", "0eddcfac3d1cb4d96ba6e3574941bf75478c080d9bb091f21b28288c58b66ff9"),
+    ("test2_paper", "919df55f54b3227d772b2ca1b15246e11ebd3be8ccddf2db2666894434cc21c2"),
+    ("test2_hs", "56b4535c78000faa45f42b31ee5b6dcbe846490db7d629ba5313d3aa98431a02"),
+];
+
+fn pinned(name: &str) -> &'static str {
+    DIGESTS.iter().find(|(n, _)| *n == name).map(|(_, d)| *d).expect("pinned name")
+}
+
+fn golden(name: &str) -> Value {
+    let path = format!("{}/golden/{name}.metrics.json", env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
+    serde_json::from_str(&text).expect("golden metrics parse")
+}
+
+/// Walks two JSON trees and lists every path where they differ (numbers compared by bits).
+fn diff(path: &str, got: &Value, want: &Value, out: &mut Vec<String>) {
+    match (got, want) {
+        (Value::Object(g), Value::Object(w)) => {
+            for k in w.keys().chain(g.keys().filter(|k| !w.contains_key(*k))) {
+                if k == "trace_sha256" {
+                    continue;
+                }
+                let (a, b) = (g.get(k).unwrap_or(&Value::Null), w.get(k).unwrap_or(&Value::Null));
+                diff(&format!("{path}.{k}"), a, b, out);
+            }
+        }
+        (Value::Array(g), Value::Array(w)) if g.len() == w.len() => {
+            for (i, (a, b)) in g.iter().zip(w).enumerate() {
+                diff(&format!("{path}[{i}]"), a, b, out);
+            }
+        }
+        (Value::Number(a), Value::Number(b)) => {
+            let (x, y) = (a.as_f64().unwrap(), b.as_f64().unwrap());
+            if x.to_bits() != y.to_bits() {
+                out.push(format!("{path}: {x:e} != {y:e}"));
+            }
+        }
+        (a, b) if a == b => {}
+        (a, b) => out.push(format!("{path}: {a} != {b}")),
+    }
+}
+
+fn check(name: &str, metrics: &impl serde::Serialize, digest: &str) {
+    let got = serde_json::to_value(metrics).unwrap();
+    let mut out = Vec::new();
+    diff(name, &got, &golden(name), &mut out);
+    assert!(out.is_empty(), "metrics moved:\n{}", out.join("\n"));
+    assert_eq!(digest, pinned(name), "{name}: trace digest moved");
+}
+
+#[test]
+fn test1_paper_configuration_is_pinned() {
+    let (m, _) = test1::run(Test1Config::default()).unwrap();
+    check("test1_paper", &m, &m.trace_sha256);
+}
+
+#[test]
+fn test1_dtc_encoder_is_pinned() {
+    let mut c = Test1Config::default();
+    c.control.controller = ControllerKind::Dtc;
+    c.control.speed_source = SpeedSource::Encoder;
+    let (m, _) = test1::run(c).unwrap();
+    check("test1_dtc_encoder", &m, &m.trace_sha256);
+}
+
+#[test]
+fn test2_paper_is_pinned() {
+    let (m, _) = crate::test2::paper();
+    check("test2_paper", m, &m.trace_sha256);
+}
+
+#[test]
+fn test2_hs_is_pinned() {
+    let (m, _) = evtraction::test2::run(Test2Config::preset(Variant::Hs)).unwrap();
+    check("test2_hs", &m, &m.trace_sha256);
+}
