@@ -119,23 +119,6 @@ pub(crate) fn config_error(py: Python<'_>, field: Option<&str>, message: String)
     }
 }
 
-/// Best-effort field path from a TOML deserialisation message such as
-/// "unknown field `bogus`, expected … in `motor`" or "invalid type … in `scenario.t_end_s`".
-fn field_from_parse_message(m: &str) -> Option<String> {
-    let ticked = |after: &str| -> Option<String> {
-        let i = m.find(after)? + after.len();
-        let rest = &m[i..];
-        let j = rest.find('`')?;
-        Some(rest[..j].to_string())
-    };
-    let path = ticked("in `");
-    let name = ticked("unknown field `").or_else(|| ticked("missing field `"));
-    match (path, name) {
-        (Some(p), Some(n)) => Some(format!("{p}.{n}")),
-        (p, n) => n.or(p),
-    }
-}
-
 /// Maps an engine error to the matching exception.
 pub(crate) fn engine_error(py: Python<'_>, e: EngineError) -> PyErr {
     let x = match exceptions(py) {
@@ -144,8 +127,7 @@ pub(crate) fn engine_error(py: Python<'_>, e: EngineError) -> PyErr {
     };
     let msg = e.to_string();
     match e {
-        EngineError::Config { field, .. } => config_error(py, Some(&field), msg),
-        EngineError::Parse(m) => config_error(py, field_from_parse_message(&m).as_deref(), msg),
+        EngineError::Config { .. } | EngineError::Parse { .. } => config_error(py, e.field(), msg),
         EngineError::Diverged { t_s, step, detail } => {
             let attrs = [
                 ("t_s", t_s.into_pyobject(py).unwrap().into_any()),
@@ -154,14 +136,10 @@ pub(crate) fn engine_error(py: Python<'_>, e: EngineError) -> PyErr {
             ];
             raise(py, &x.divergence, msg, &attrs)
         }
-        EngineError::UnknownScenario(s) => {
-            // The engine may or may not list the known names; say it once, the same way.
-            let name = s.split(" (known").next().unwrap_or_default().to_string();
-            let msg =
-                format!("unknown scenario `{name}` (known: {})", evtraction::scenario::SCENARIOS.join(", "));
+        EngineError::UnknownScenario { name } => {
             raise(py, &x.unknown_scenario, msg, &[("scenario", name.into_pyobject(py).unwrap().into_any())])
         }
-        EngineError::Io(_) | EngineError::Mcap(_) => raise(py, &x.output, msg, &[]),
+        EngineError::Io { .. } | EngineError::Mcap { .. } => raise(py, &x.output, msg, &[]),
         _ => raise(py, &x.base, msg, &[]),
     }
 }
@@ -185,21 +163,5 @@ pub(crate) fn guarded<T>(py: Python<'_>, r: std::thread::Result<evtraction::Resu
         Ok(Ok(v)) => Ok(v),
         Ok(Err(e)) => Err(engine_error(py, e)),
         Err(p) => Err(panic_error(py, p)),
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::field_from_parse_message;
-
-    #[test]
-    fn parse_messages_name_the_field() {
-        let m = "unknown field `bogus`, expected one of `rs_ohm`, `ld_h`\nin `motor`";
-        assert_eq!(field_from_parse_message(m).as_deref(), Some("motor.bogus"));
-        let m = "missing field `corner_rad_s`\nin `control.flux_estimator`";
-        assert_eq!(field_from_parse_message(m).as_deref(), Some("control.flux_estimator.corner_rad_s"));
-        let m = "invalid type: string \"x\", expected f64\nin `scenario.t_end_s`";
-        assert_eq!(field_from_parse_message(m).as_deref(), Some("scenario.t_end_s"));
-        assert_eq!(field_from_parse_message("expected `=`"), None);
     }
 }

@@ -3,9 +3,10 @@
 
 use crate::convert::json_to_py;
 use crate::errors::guarded;
-use evtraction::output;
+use evtraction::error::IoContext;
 use evtraction::scenario::RunOutput;
 use evtraction::trace::Trace;
+use evtraction::{output, scenario};
 use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
@@ -151,8 +152,7 @@ impl RunResult {
     /// Writes the kept rows as MCAP (JSON messages, one JSON Schema per channel, log_time in ns),
     /// the file Foxglove opens. Raises ``OutputError`` if the file cannot be written.
     fn to_mcap(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
-        let prefix = format!("evtraction.{}.", self.out.scenario);
-        self.write(py, move |o| output::write_mcap(&path, &o.trace, &prefix))
+        self.write(py, move |o| output::write_mcap(&path, &o.trace, schema_prefix(o)))
     }
 
     /// Writes the kept rows as CSV (header = signal names, which carry the unit).
@@ -162,13 +162,17 @@ impl RunResult {
 
     /// Writes the metrics as pretty JSON (the CLI's ``metrics.json``).
     fn to_json(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
-        self.write(py, move |o| output::write_json(&path, &o.metrics))
+        self.write(py, move |o| std::fs::write(&path, &o.metrics_json).at(&path, "write"))
     }
 
     /// Writes ``metrics.json``, ``trace.csv`` and ``trace.mcap`` into ``directory`` (created if
     /// needed), as ``sim-cli`` does.
     fn save(&self, py: Python<'_>, directory: PathBuf) -> PyResult<()> {
-        let prefix = format!("evtraction.{}.", self.out.scenario);
-        self.write(py, move |o| output::write_all(&directory, &o.metrics, &o.trace, &prefix))
+        self.write(py, move |o| output::write_run(&directory, o, schema_prefix(o)))
     }
+}
+
+/// The MCAP schema prefix of the run's scenario (from the registry).
+fn schema_prefix(o: &RunOutput) -> &'static str {
+    scenario::find(&o.scenario).map_or("evtraction.", |s| s.schema_prefix)
 }

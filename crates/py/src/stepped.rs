@@ -52,7 +52,7 @@ impl<S: Stepper + Send> Stepped<S> {
     }
 
     pub(crate) fn metrics<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        json_to_py(py, &self.sim.metrics_json())
+        json_to_py(py, &serde_json::to_value(self.sim.metrics_so_far()).expect("metrics serialise"))
     }
 
     pub(crate) fn trace<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {

@@ -134,31 +134,16 @@ pub(crate) fn load_dtnc_weights(
     torque_band_nm: f64,
     flux_band_wb: f64,
 ) -> PyResult<String> {
-    if layers.len() != 3 {
-        return Err(config_error(py, Some("layers"), format!("need 3 (W, b) layers, got {}", layers.len())));
-    }
-    let mats: Vec<Vec<Vec<f64>>> = layers
+    let layers: Vec<evtraction::models::Layer> = layers
         .iter()
-        .map(|(w, _)| {
+        .map(|(w, b)| {
             let v = w.as_array();
-            (0..v.shape()[0]).map(|i| (0..v.shape()[1]).map(|j| v[[i, j]]).collect()).collect()
+            let rows = (0..v.shape()[0]).map(|i| (0..v.shape()[1]).map(|j| v[[i, j]]).collect()).collect();
+            (rows, b.as_array().to_vec())
         })
         .collect();
-    let bias: Vec<Vec<f64>> = layers.iter().map(|(_, b)| b.as_array().to_vec()).collect();
-    let scaling = nn::InputScaling { h_torque_nm: torque_band_nm, h_flux_wb: flux_band_wb };
-    let inputs = mats[0].first().map_or(0, |r| r.len());
-    let err = |e: nn::WeightsError| config_error(py, Some("layers"), e.to_string());
-    match inputs {
-        3 => nn::Mlp::<f64, 3>::from_layers(
-            &mats[0], &bias[0], &mats[1], &bias[1], &mats[2], &bias[2], scaling,
-        )
-        .map(|n| n.to_json(None))
-        .map_err(err),
-        4 => nn::Mlp::<f64, 4>::from_layers(
-            &mats[0], &bias[0], &mats[1], &bias[1], &mats[2], &bias[2], scaling,
-        )
-        .map(|n| n.to_json(None))
-        .map_err(err),
-        n => Err(config_error(py, Some("layers"), format!("first layer must take 3 or 4 inputs, got {n}"))),
-    }
+    let r = catch_unwind(AssertUnwindSafe(|| {
+        evtraction::models::document_from_layers(&layers, torque_band_nm, flux_band_wb)
+    }));
+    guarded(py, r)
 }

@@ -370,7 +370,7 @@ pub fn load_toml<C: Serialize + DeserializeOwned + Default>(
     overrides: &[(String, toml::Value)],
 ) -> Result<C> {
     let mut user: toml::Table =
-        text.parse().map_err(|e: toml::de::Error| EngineError::Parse(e.to_string()))?;
+        text.parse().map_err(|e: toml::de::Error| EngineError::parse(e.to_string()))?;
     for (k, v) in overrides {
         set_dotted(&mut user, k, v.clone())?;
     }
@@ -387,7 +387,7 @@ pub fn load_toml<C: Serialize + DeserializeOwned + Default>(
         base.insert("motor".into(), toml::Value::try_from(preset).expect("serialisable"));
     }
     merge(&mut base, user);
-    base.try_into().map_err(|e: toml::de::Error| EngineError::Parse(e.to_string()))
+    base.try_into().map_err(|e: toml::de::Error| EngineError::parse(e.to_string()))
 }
 
 /// Deep merge of `over` into `base`: tables recursively, any other value replaces. A table that

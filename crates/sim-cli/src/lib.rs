@@ -19,6 +19,7 @@ pub mod output;
 pub mod robustness;
 pub mod scenario;
 pub mod stepper;
+pub mod summary;
 pub mod sweep;
 pub mod test1;
 pub mod test2;

@@ -1,9 +1,11 @@
 //! `sim-cli`: command-line shell over the evtraction engine (no physics here).
 
 use clap::{Parser, Subcommand};
-use evtraction::config::{self, ControllerKind, SpeedSource, Test1Config};
-use evtraction::{EngineError, open_loop, output, test1};
-use std::path::PathBuf;
+use evtraction::config::{self, ControllerKind, DtncModel, SpeedSource, Test1Config};
+use evtraction::error::{IoContext, read_text};
+use evtraction::scenario::{self, Scenario};
+use evtraction::{EngineError, compare, dataset, open_loop, output, robustness, sweep, training};
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 /// Deterministic simulation of IPMSM traction drives (DTC/MTPA, SMC) — the scenarios of the paper.
@@ -37,7 +39,7 @@ enum Cmd {
     /// Test 1 (spec §8.1): one motor, ramp to 400 rad/s, load 15 → 20 N·m at 0.4 s, 1.0 s.
     /// Writes metrics.json, trace.csv and trace.mcap into --out (default out/test1).
     Test1 {
-        /// Switching controller (overrides control.controller).
+        /// Switching controller (overrides control.controller; default dtnc, the paper's).
         #[arg(long, value_enum)]
         controller: Option<ControllerArg>,
         /// Speed and angle source for the control loops (overrides control.speed_source).
@@ -99,7 +101,8 @@ enum Cmd {
         /// Angle encoding: raw (3-10-10-3, the paper's) or sincos (4-10-10-3).
         #[arg(long, value_enum, default_value = "raw")]
         encoding: EncodingArg,
-        /// Weights file to write (default models/dtnc-<encoding>.json).
+        /// Weights file to write (default out/models/dtnc-<encoding>.json; the committed networks
+        /// in models/ are only replaced when named here).
         #[arg(long, value_name = "FILE")]
         out: Option<PathBuf>,
         /// Maximum epochs (trainlm default 1000).
@@ -154,7 +157,7 @@ enum Test2VariantArg {
 enum ControllerArg {
     /// Conventional DTC (hysteresis + table).
     Dtc,
-    /// DTNC: the MLP replaces hysteresis and table (default).
+    /// DTNC: the MLP replaces hysteresis and table.
     Dtnc,
     /// MLP outputs as per-leg PWM duty cycles.
     AnnPwm,
@@ -176,205 +179,239 @@ enum SpeedSourceArg {
     Mras,
 }
 
-fn read_config<C: serde::Serialize + serde::de::DeserializeOwned + Default>(
+type Result<T = ()> = std::result::Result<T, EngineError>;
+
+/// The config text of `--config` (empty when not given) and the overrides: `extra` from the
+/// subcommand's own flags, then every `--set`.
+fn config_source(
     common: &Common,
-    extra: &[(String, toml::Value)],
-) -> Result<C, EngineError> {
+    extra: Vec<(String, toml::Value)>,
+) -> Result<(String, Vec<(String, toml::Value)>)> {
     let text = match &common.config {
-        Some(p) => std::fs::read_to_string(p)
-            .map_err(|e| EngineError::Parse(format!("cannot read {}: {e}", p.display())))?,
+        Some(p) => read_text(p, "read config")?,
         None => String::new(),
     };
-    let mut ov: Vec<(String, toml::Value)> = extra.to_vec();
+    let mut ov = extra;
     for s in &common.set {
         ov.push(config::parse_override(s)?);
     }
+    Ok((text, ov))
+}
+
+fn override_of<T: serde::Serialize>(key: &str, v: T) -> (String, toml::Value) {
+    (key.to_string(), toml::Value::try_from(v).expect("config enums serialise"))
+}
+
+fn controller_kind(c: ControllerArg) -> ControllerKind {
+    match c {
+        ControllerArg::Dtc => ControllerKind::Dtc,
+        ControllerArg::Dtnc => ControllerKind::Dtnc,
+        ControllerArg::AnnPwm => ControllerKind::AnnPwm,
+    }
+}
+
+fn test1_config(common: &Common) -> Result<Test1Config> {
+    let (text, ov) = config_source(common, Vec::new())?;
     config::load_toml(&text, &ov)
 }
 
-fn run(cli: Cli) -> Result<(), EngineError> {
+/// Creates `dir` (and its parents).
+fn out_dir(dir: &Path) -> Result {
+    std::fs::create_dir_all(dir).at(dir, "create output directory")
+}
+
+/// A registry scenario from the CLI: `--print-config`, or run, write the outputs into `--out`
+/// and print the summary and the digest.
+fn run_scenario(
+    sc: &Scenario,
+    common: &Common,
+    extra: Vec<(String, toml::Value)>,
+    weights: Option<&Path>,
+) -> Result {
+    let (text, ov) = config_source(common, extra)?;
+    if common.print_config {
+        print!("{}", sc.effective_config(&text, &ov)?);
+        return Ok(());
+    }
+    let weights = weights.map(|p| read_text(p, "read weights document")).transpose()?;
+    let out = common.out.clone().unwrap_or_else(|| Path::new("out").join(sc.name));
+    let wall = std::time::Instant::now();
+    let run = sc.run(&text, &ov, weights.as_deref())?;
+    let secs = wall.elapsed().as_secs_f64();
+    output::write_run(&out, &run, sc.schema_prefix)?;
+    print!("{}", run.summary);
+    println!("  {:.2} s wall; outputs in {}", secs, out.display());
+    println!("trace_sha256 {}", run.digest);
+    Ok(())
+}
+
+fn cmd_test1(
+    controller: Option<ControllerArg>,
+    speed_source: Option<SpeedSourceArg>,
+    model: Option<PathBuf>,
+    common: Common,
+) -> Result {
+    let mut extra = Vec::new();
+    if let Some(c) = controller {
+        extra.push(override_of("control.controller", controller_kind(c)));
+    }
+    if let Some(s) = speed_source {
+        let v = match s {
+            SpeedSourceArg::Encoder => SpeedSource::Encoder,
+            SpeedSourceArg::Mras => SpeedSource::Mras,
+        };
+        extra.push(override_of("control.speed_source", v));
+    }
+    run_scenario(scenario::find("test1")?, &common, extra, model.as_deref())
+}
+
+fn cmd_test2(variant: Option<Test2VariantArg>, common: Common) -> Result {
+    let extra = variant
+        .map(|v| match v {
+            Test2VariantArg::Paper => override_of("scenario.variant", "paper"),
+            Test2VariantArg::Hs => override_of("scenario.variant", "hs"),
+        })
+        .into_iter()
+        .collect();
+    run_scenario(scenario::find("test2")?, &common, extra, None)
+}
+
+fn cmd_robustness(controller: ControllerArg, common: Common) -> Result {
+    let (text, mut ov) = config_source(&common, Vec::new())?;
+    ov.insert(0, override_of("control.controller", controller_kind(controller)));
+    let cfg: Test1Config = config::load_toml(&text, &ov)?;
+    if common.print_config {
+        cfg.validate()?;
+        print!("{}", config::to_toml(&cfg));
+        return Ok(());
+    }
+    let out = common.out.unwrap_or_else(|| PathBuf::from("out/robustness"));
+    let results = robustness::run(&cfg, |i, n, r| {
+        let held = if r.held { "held" } else { "LOST" };
+        eprintln!(
+            "[{i:>2}/{n}] {:?} {:<6} {:<12} {held}",
+            r.speed_source, r.flux_estimator, r.perturbation.label
+        );
+    })?;
+    out_dir(&out)?;
+    output::write_json(&out.join("robustness.json"), &results)?;
+    let md_path = out.join("robustness.md");
+    std::fs::write(&md_path, robustness::markdown(&results)).at(&md_path, "write")?;
+    let held = results.iter().filter(|r| r.held).count();
+    println!("robustness: {held}/{} cases held; table in {}", results.len(), md_path.display());
+    Ok(())
+}
+
+fn cmd_compare(common: Common) -> Result {
+    let cfg = test1_config(&common)?;
+    cfg.validate()?;
+    let out = common.out.unwrap_or_else(|| PathBuf::from("out/compare"));
+    let rows = compare::run(&cfg)?;
+    out_dir(&out)?;
+    output::write_json(&out.join("compare.json"), &rows)?;
+    let md = compare::markdown(&rows);
+    let md_path = out.join("compare.md");
+    std::fs::write(&md_path, &md).at(&md_path, "write")?;
+    print!("{md}");
+    Ok(())
+}
+
+fn cmd_sweep(path: &Path, threads: usize, out: Option<PathBuf>) -> Result {
+    let spec = sweep::SweepSpec::from_toml(&read_text(path, "read sweep file")?)?;
+    eprintln!("sweep: {} cases of {}", spec.cases().len(), spec.scenario);
+    let rows = sweep::run(&spec, threads, &|done, total| {
+        let w = 40;
+        let filled = done * w / total.max(1);
+        eprint!("\r[{}{}] {done}/{total}", "#".repeat(filled), " ".repeat(w - filled));
+        if done == total {
+            eprintln!();
+        }
+    })?;
+    let out = out.unwrap_or_else(|| PathBuf::from("out/sweep"));
+    out_dir(&out)?;
+    output::write_json(&out.join("sweep.json"), &rows)?;
+    let csv_path = out.join("sweep.csv");
+    std::fs::write(&csv_path, sweep::to_csv(&rows)).at(&csv_path, "write")?;
+    let failed = rows.iter().filter(|r| r.error.is_some()).count();
+    println!("sweep: {} cases, {failed} failed; {}", rows.len(), csv_path.display());
+    Ok(())
+}
+
+struct TrainArgs {
+    encoding: EncodingArg,
+    out: Option<PathBuf>,
+    epochs: u32,
+    seed: u64,
+    max_per_cell: usize,
+    config: Option<PathBuf>,
+}
+
+fn cmd_train_dtnc(a: TrainArgs) -> Result {
+    let common = Common { config: a.config, set: vec![], out: None, print_config: false };
+    let base = test1_config(&common)?;
+    base.validate()?;
+    let (enc, name) = match a.encoding {
+        EncodingArg::Raw => (DtncModel::Raw, "raw"),
+        EncodingArg::Sincos => (DtncModel::SinCos, "sincos"),
+    };
+    let out = a.out.unwrap_or_else(|| PathBuf::from(format!("out/models/dtnc-{name}.json")));
+    let spec = dataset::DatasetSpec { max_per_cell: a.max_per_cell, ..Default::default() };
+    let mut settings = training::default_settings(&base);
+    settings.epochs = a.epochs;
+    settings.seed = a.seed;
+    eprintln!("generating the data set from conventional-DTC runs ...");
+    let ds = dataset::generate(&base, &spec)?;
+    eprintln!(
+        "{} samples logged, {} kept after balancing (digest {})",
+        ds.raw_samples,
+        ds.inputs.len(),
+        &ds.digest[..16]
+    );
+    let t = training::train_on(&ds, enc, &settings, &mut |e| {
+        let rejected = if e.accepted { "" } else { "  (rejected)" };
+        let val = e.val_mse.unwrap_or(f64::NAN);
+        eprintln!("epoch {:>4}  mse {:.6e}  val {val:.6e}  mu {:.1e}{rejected}", e.epoch, e.train_mse, e.mu);
+    })?;
+    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        out_dir(dir)?;
+    }
+    std::fs::write(&out, &t.json).at(&out, "write")?;
+    let rep_path = out.with_extension("report.json");
+    output::write_json(&rep_path, &t.report)?;
+    let r = &t.report;
+    println!(
+        "train-dtnc {name}: {} epochs ({}), validation bit accuracy {:.4}, state accuracy {:.4} (|θ_s| > 150°: {:.4})",
+        r.epochs,
+        r.stop,
+        r.validation_bit_accuracy,
+        r.validation_state_accuracy,
+        r.validation_state_accuracy_near_pi
+    );
+    println!("weights {} (sha256 {}), report {}", out.display(), r.content_hash, rep_path.display());
+    Ok(())
+}
+
+fn cmd_open_loop(cfg: open_loop::OpenLoopConfig, out: Option<PathBuf>) -> Result {
+    let rows = open_loop::run(&cfg)?;
+    let out = out.unwrap_or_else(|| PathBuf::from("out/open-loop"));
+    out_dir(&out)?;
+    let path = out.join("open_loop.csv");
+    output::write_rows_csv(&path, "t_s,id_a,iq_a,torque_nm", &rows)?;
+    println!("open-loop: {} rows written to {}", rows.len(), path.display());
+    Ok(())
+}
+
+fn run(cli: Cli) -> Result {
     match cli.cmd {
         Cmd::Test1 { controller, speed_source, model, common } => {
-            let mut extra = Vec::new();
-            if let Some(c) = controller {
-                let v = match c {
-                    ControllerArg::Dtc => ControllerKind::Dtc,
-                    ControllerArg::Dtnc => ControllerKind::Dtnc,
-                    ControllerArg::AnnPwm => ControllerKind::AnnPwm,
-                };
-                extra.push(("control.controller".into(), toml::Value::try_from(v).expect("enum")));
-            }
-            if let Some(s) = speed_source {
-                let v = match s {
-                    SpeedSourceArg::Encoder => SpeedSource::Encoder,
-                    SpeedSourceArg::Mras => SpeedSource::Mras,
-                };
-                extra.push(("control.speed_source".into(), toml::Value::try_from(v).expect("enum")));
-            }
-            let cfg: Test1Config = read_config(&common, &extra)?;
-            if common.print_config {
-                cfg.validate()?;
-                print!("{}", config::to_toml(&cfg));
-                return Ok(());
-            }
-            let out = common.out.unwrap_or_else(|| PathBuf::from("out/test1"));
-            let net = match &model {
-                Some(p) => Some(evtraction::models::parse(
-                    &std::fs::read_to_string(p)
-                        .map_err(|e| EngineError::Parse(format!("cannot read {}: {e}", p.display())))?,
-                )?),
-                None => None,
-            };
-            let (m, trace) = test1::run_with_network(cfg, net)?;
-            output::write_all(&out, &m, &trace, "evtraction.test1.")?;
-            let (pre, post) = (&m.windows.pre, &m.windows.post);
-            println!(
-                "test1  controller={:?} speed_source={:?}  T_s={} s",
-                m.controller, m.speed_source, m.control_period_s
-            );
-            println!(
-                "  speed   overshoot {:.3} %  settle(2%) {:.4} s  dip {:.3} rad/s  recovery {:.4} s",
-                m.speed.overshoot_pct,
-                m.speed.settling_time_2pct_s,
-                m.speed.load_step_dip_rad_s,
-                m.speed.load_step_recovery_s
-            );
-            for (n, w) in [("pre ", pre), ("post", post)] {
-                println!(
-                    "  {n} [{:.2},{:.2}) s: speed {:.3} rad/s  torque {:.3} N·m (ripple σ {:.2} %, pp {:.1} %)  flux {:.5} Wb (σ {:.2} %)  f_sw {:.0} Hz  I_rms {:.2} A",
-                    w.t0_s,
-                    w.t1_s,
-                    w.speed_mean_rad_s,
-                    w.torque_mean_nm,
-                    w.torque_ripple_std_pct,
-                    w.torque_ripple_pp_pct,
-                    w.flux_mean_wb,
-                    w.flux_ripple_std_pct,
-                    w.switching_frequency_hz,
-                    w.phase_current_rms_a
-                );
-            }
-            println!("  outputs in {}", out.display());
-            println!("trace_sha256 {}", m.trace_sha256);
+            cmd_test1(controller, speed_source, model, common)
         }
-        Cmd::Test2 { variant, common } => run_test2(variant, common)?,
-        Cmd::Robustness { controller, common } => {
-            let c = match controller {
-                ControllerArg::Dtc => ControllerKind::Dtc,
-                ControllerArg::Dtnc => ControllerKind::Dtnc,
-                ControllerArg::AnnPwm => ControllerKind::AnnPwm,
-            };
-            let extra = vec![("control.controller".to_string(), toml::Value::try_from(c).expect("enum"))];
-            let cfg: Test1Config = read_config(&common, &extra)?;
-            if common.print_config {
-                cfg.validate()?;
-                print!("{}", config::to_toml(&cfg));
-                return Ok(());
-            }
-            let out = common.out.unwrap_or_else(|| PathBuf::from("out/robustness"));
-            let results = evtraction::robustness::run(&cfg, |i, n, r| {
-                eprintln!(
-                    "[{i:>2}/{n}] {:?} {:<6} {:<12} {}",
-                    r.speed_source,
-                    r.flux_estimator,
-                    r.perturbation.label,
-                    if r.held { "held" } else { "LOST" }
-                );
-            })?;
-            std::fs::create_dir_all(&out)?;
-            output::write_json(&out.join("robustness.json"), &results)?;
-            let md = evtraction::robustness::markdown(&results);
-            std::fs::write(out.join("robustness.md"), &md)?;
-            let held = results.iter().filter(|r| r.held).count();
-            println!(
-                "robustness: {held}/{} cases held; table in {}",
-                results.len(),
-                out.join("robustness.md").display()
-            );
-        }
-        Cmd::CompareDtc { common } => {
-            let cfg: Test1Config = read_config(&common, &[])?;
-            cfg.validate()?;
-            let out = common.out.unwrap_or_else(|| PathBuf::from("out/compare"));
-            let rows = evtraction::compare::run(&cfg)?;
-            std::fs::create_dir_all(&out)?;
-            output::write_json(&out.join("compare.json"), &rows)?;
-            let md = evtraction::compare::markdown(&rows);
-            std::fs::write(out.join("compare.md"), &md)?;
-            print!("{md}");
-        }
-        Cmd::Sweep { config: path, threads, out } => {
-            let text = std::fs::read_to_string(&path)
-                .map_err(|e| EngineError::Parse(format!("cannot read {}: {e}", path.display())))?;
-            let spec = evtraction::sweep::SweepSpec::from_toml(&text)?;
-            let n = spec.cases().len();
-            eprintln!("sweep: {n} cases of {}", spec.scenario);
-            let rows = evtraction::sweep::run(&spec, threads, &|done, total| {
-                let w = 40;
-                let filled = done * w / total.max(1);
-                eprint!("\r[{}{}] {done}/{total}", "#".repeat(filled), " ".repeat(w - filled));
-                if done == total {
-                    eprintln!();
-                }
-            })?;
-            let out = out.unwrap_or_else(|| PathBuf::from("out/sweep"));
-            std::fs::create_dir_all(&out)?;
-            output::write_json(&out.join("sweep.json"), &rows)?;
-            std::fs::write(out.join("sweep.csv"), evtraction::sweep::to_csv(&rows))?;
-            let failed = rows.iter().filter(|r| r.error.is_some()).count();
-            println!("sweep: {} cases, {failed} failed; {}", rows.len(), out.join("sweep.csv").display());
-        }
-        Cmd::TrainDtnc { encoding, out, epochs, seed, max_per_cell, config: cfg_path } => {
-            let common = Common { config: cfg_path, set: vec![], out: None, print_config: false };
-            let base: Test1Config = read_config(&common, &[])?;
-            base.validate()?;
-            let (enc, name) = match encoding {
-                EncodingArg::Raw => (config::DtncModel::Raw, "raw"),
-                EncodingArg::Sincos => (config::DtncModel::SinCos, "sincos"),
-            };
-            let out = out.unwrap_or_else(|| PathBuf::from(format!("models/dtnc-{name}.json")));
-            let spec = evtraction::dataset::DatasetSpec { max_per_cell, ..Default::default() };
-            let mut settings = evtraction::training::default_settings(&base);
-            settings.epochs = epochs;
-            settings.seed = seed;
-            eprintln!("generating the data set from conventional-DTC runs ...");
-            let ds = evtraction::dataset::generate(&base, &spec)?;
-            eprintln!(
-                "{} samples logged, {} kept after balancing (digest {})",
-                ds.raw_samples,
-                ds.inputs.len(),
-                &ds.digest[..16]
-            );
-            let t = evtraction::training::train_on(&ds, enc, &settings, &mut |e| {
-                eprintln!(
-                    "epoch {:>4}  mse {:.6e}  val {:.6e}  mu {:.1e}{}",
-                    e.epoch,
-                    e.train_mse,
-                    e.val_mse.unwrap_or(f64::NAN),
-                    e.mu,
-                    if e.accepted { "" } else { "  (rejected)" }
-                );
-            })?;
-            if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
-                std::fs::create_dir_all(dir)?;
-            }
-            std::fs::write(&out, &t.json)?;
-            let rep_path = out.with_extension("report.json");
-            output::write_json(&rep_path, &t.report)?;
-            println!(
-                "train-dtnc {name}: {} epochs ({}), validation bit accuracy {:.4}, state accuracy {:.4} (|θ_s| > 150°: {:.4})",
-                t.report.epochs,
-                t.report.stop,
-                t.report.validation_bit_accuracy,
-                t.report.validation_state_accuracy,
-                t.report.validation_state_accuracy_near_pi
-            );
-            println!(
-                "weights {} (sha256 {}), report {}",
-                out.display(),
-                t.report.content_hash,
-                rep_path.display()
-            );
+        Cmd::Test2 { variant, common } => cmd_test2(variant, common),
+        Cmd::Robustness { controller, common } => cmd_robustness(controller, common),
+        Cmd::CompareDtc { common } => cmd_compare(common),
+        Cmd::Sweep { config, threads, out } => cmd_sweep(&config, threads, out),
+        Cmd::TrainDtnc { encoding, out, epochs, seed, max_per_cell, config } => {
+            cmd_train_dtnc(TrainArgs { encoding, out, epochs, seed, max_per_cell, config })
         }
         Cmd::OpenLoop { speed_mech, vd, vq, t_end, dt, motor, out } => {
             let motor = pmsm::MotorParams::preset(&motor)
@@ -388,94 +425,9 @@ fn run(cli: Cli) -> Result<(), EngineError> {
                 dt_s: dt,
                 ..Default::default()
             };
-            let rows = open_loop::run(&cfg)?;
-            let out = out.unwrap_or_else(|| PathBuf::from("out/open-loop"));
-            std::fs::create_dir_all(&out)?;
-            let path = out.join("open_loop.csv");
-            output::write_rows_csv(&path, "t_s,id_a,iq_a,torque_nm", &rows)?;
-            println!("open-loop: {} rows written to {}", rows.len(), path.display());
+            cmd_open_loop(cfg, out)
         }
     }
-    Ok(())
-}
-
-fn run_test2(variant: Option<Test2VariantArg>, common: Common) -> Result<(), EngineError> {
-    use evtraction::test2;
-    let mut extra = Vec::new();
-    if let Some(v) = variant {
-        let name = match v {
-            Test2VariantArg::Paper => "paper",
-            Test2VariantArg::Hs => "hs",
-        };
-        extra.push(("scenario.variant".to_string(), toml::Value::String(name.into())));
-    }
-    let text = match &common.config {
-        Some(p) => std::fs::read_to_string(p)
-            .map_err(|e| EngineError::Parse(format!("cannot read {}: {e}", p.display())))?,
-        None => String::new(),
-    };
-    for s in &common.set {
-        extra.push(config::parse_override(s)?);
-    }
-    let cfg = test2::load_config(&text, &extra)?;
-    if common.print_config {
-        cfg.validate()?;
-        print!("{}", config::to_toml(&cfg));
-        return Ok(());
-    }
-    let out = common.out.unwrap_or_else(|| PathBuf::from("out/test2"));
-    let wall = std::time::Instant::now();
-    let (m, trace) = test2::run(cfg)?;
-    let secs = wall.elapsed().as_secs_f64();
-    output::write_all(&out, &m, &trace, "evtraction.test2.")?;
-    println!(
-        "test2  variant={} speed_source={:?} master={:?}  T_s={} s  {} steps in {:.2} s wall",
-        m.variant, m.speed_source, m.master_selection, m.control_period_s, m.steps, secs
-    );
-    let s = &m.straight;
-    println!(
-        "  straight [{:.1},{:.1}) s: v_x {:.4} m/s (error {:+.2e})  T_em {:.2}/{:.2}/{:.2}/{:.2} N·m",
-        s.t0_s,
-        s.t1_s,
-        s.speed_mean_mps,
-        s.speed_error_mean_mps,
-        s.torque_mean_nm[0],
-        s.torque_mean_nm[1],
-        s.torque_mean_nm[2],
-        s.torque_mean_nm[3]
-    );
-    for t in &m.turns {
-        println!(
-            "  {:5} turn [{:.1},{:.1}) s: r {:+.5} rad/s (linear {:+.5})  a_y {:+.4} m/s²  outer/inner {:.5} (command {:.5})  outer ΔF_z {:+.1} N",
-            t.direction,
-            t.t0_s,
-            t.t1_s,
-            t.yaw_rate_mean_radps,
-            t.yaw_rate_linear_radps,
-            t.lateral_accel_mean_mps2,
-            t.outer_inner_speed_ratio,
-            t.outer_inner_speed_ratio_command,
-            t.outer_load_gain_n
-        );
-    }
-    for i in &m.inverters {
-        println!(
-            "  inverter {:5}: master switches {}  final M{}  slave |ΔΩ| max {:.4} rad/s (after 1 s {:.4})  DC energy {:.1} J",
-            i.side,
-            i.master_switches,
-            i.master_final,
-            i.slave_speed_diff_max_rad_s,
-            i.slave_speed_diff_max_after_1s_rad_s,
-            i.dc_energy_j
-        );
-    }
-    println!(
-        "  friction use max {:.4}  ΣF_z error max {:.1e}  energy residual {:.2e} (relative)",
-        m.friction_utilisation_max, m.sum_fz_rel_error_max, m.energy_balance_residual_rel
-    );
-    println!("  outputs in {}", out.display());
-    println!("trace_sha256 {}", m.trace_sha256);
-    Ok(())
 }
 
 fn main() -> ExitCode {

@@ -43,6 +43,17 @@ impl Default for OpenLoopConfig {
 /// Rows (t [s], i_d [A], i_q [A], T_e [N·m]).
 pub type OpenLoopRows = Vec<[f64; 4]>;
 
+/// What an open-loop run reports (its `metrics.json`).
+#[derive(Clone, Debug, Serialize)]
+pub struct OpenLoopMetrics {
+    /// `"open-loop"`.
+    pub scenario: &'static str,
+    /// Rows sampled.
+    pub rows: usize,
+    /// sha256 of the trace.
+    pub trace_sha256: String,
+}
+
 impl OpenLoopConfig {
     /// Validates, naming the field.
     pub fn validate(&self) -> Result<()> {

@@ -1,7 +1,7 @@
 //! Writers: `metrics.json`, `trace.csv` (units in the column names) and `trace.mcap`
 //! (JSON messages with a JSON Schema per channel, `log_time` in ns — what Foxglove reads).
 
-use crate::error::Result;
+use crate::error::{EngineError, IoContext, Result};
 use crate::trace::Trace;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -11,14 +11,21 @@ use std::path::Path;
 
 /// Writes any serialisable value as pretty JSON.
 pub fn write_json<T: Serialize>(path: &Path, v: &T) -> Result<()> {
-    let mut f = BufWriter::new(File::create(path)?);
-    serde_json::to_writer_pretty(&mut f, v).map_err(std::io::Error::other)?;
-    f.write_all(b"\n")?;
-    Ok(())
+    let write = || -> std::io::Result<()> {
+        let mut f = BufWriter::new(File::create(path)?);
+        serde_json::to_writer_pretty(&mut f, v).map_err(std::io::Error::other)?;
+        f.write_all(b"\n")?;
+        f.flush()
+    };
+    write().at(path, "write")
 }
 
 /// Writes the kept rows as CSV; the header names carry the units (`speed_mech_rad_s`).
 pub fn write_csv(path: &Path, trace: &Trace) -> Result<()> {
+    csv_rows(path, trace).at(path, "write")
+}
+
+fn csv_rows(path: &Path, trace: &Trace) -> std::io::Result<()> {
     let mut f = BufWriter::new(File::create(path)?);
     let names: Vec<&str> = trace.signals().iter().map(|s| s.name).collect();
     writeln!(f, "{}", names.join(","))?;
@@ -40,14 +47,16 @@ pub fn write_csv(path: &Path, trace: &Trace) -> Result<()> {
 
 /// Writes rows of plain numbers under a header.
 pub fn write_rows_csv<const N: usize>(path: &Path, header: &str, rows: &[[f64; N]]) -> Result<()> {
-    let mut f = BufWriter::new(File::create(path)?);
-    writeln!(f, "{header}")?;
-    for r in rows {
-        let s: Vec<String> = r.iter().map(|v| format!("{v:e}")).collect();
-        writeln!(f, "{}", s.join(","))?;
-    }
-    f.flush()?;
-    Ok(())
+    let write = || -> std::io::Result<()> {
+        let mut f = BufWriter::new(File::create(path)?);
+        writeln!(f, "{header}")?;
+        for r in rows {
+            let s: Vec<String> = r.iter().map(|v| format!("{v:e}")).collect();
+            writeln!(f, "{}", s.join(","))?;
+        }
+        f.flush()
+    };
+    write().at(path, "write")
 }
 
 /// JSON Schema of one channel: an object with one number property per signal.
@@ -65,6 +74,13 @@ fn schema_for(trace: &Trace, topic: &str, name: &str) -> String {
 /// Writes an MCAP file with one channel per topic of the trace's signals. `prefix` is prepended to
 /// topics (for multi-machine traces); `schema_prefix` names the schemas.
 pub fn write_mcap(path: &Path, trace: &Trace, schema_prefix: &str) -> Result<()> {
+    mcap_messages(path, trace, schema_prefix).map_err(|e| match e {
+        mcap::McapError::Io(source) => EngineError::Io { path: path.to_path_buf(), action: "write", source },
+        other => EngineError::Mcap { path: path.to_path_buf(), message: other.to_string() },
+    })
+}
+
+fn mcap_messages(path: &Path, trace: &Trace, schema_prefix: &str) -> mcap::McapResult<()> {
     let mut w = mcap::WriteOptions::new()
         .compression(None)
         .profile("")
@@ -121,11 +137,13 @@ pub fn write_mcap(path: &Path, trace: &Trace, schema_prefix: &str) -> Result<()>
     Ok(())
 }
 
-/// Writes metrics.json, trace.csv and trace.mcap into `dir` (created if needed).
-pub fn write_all<M: Serialize>(dir: &Path, metrics: &M, trace: &Trace, schema_prefix: &str) -> Result<()> {
-    std::fs::create_dir_all(dir)?;
-    write_json(&dir.join("metrics.json"), metrics)?;
-    write_csv(&dir.join("trace.csv"), trace)?;
-    write_mcap(&dir.join("trace.mcap"), trace, schema_prefix)?;
+/// Writes a registry run's outputs into `dir` (created if needed): `metrics.json` (the run's own
+/// text, in the metric types' field order), `trace.csv` and `trace.mcap`.
+pub fn write_run(dir: &Path, run: &crate::scenario::RunOutput, schema_prefix: &str) -> Result<()> {
+    std::fs::create_dir_all(dir).at(dir, "create output directory")?;
+    let metrics = dir.join("metrics.json");
+    std::fs::write(&metrics, &run.metrics_json).at(&metrics, "write")?;
+    write_csv(&dir.join("trace.csv"), &run.trace)?;
+    write_mcap(&dir.join("trace.mcap"), &run.trace, schema_prefix)?;
     Ok(())
 }

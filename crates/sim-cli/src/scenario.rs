@@ -1,12 +1,100 @@
-//! Scenario registry: one entry point by name for every shell (CLI, Python).
+//! The scenario registry: one table of every scenario the engine runs by name, used by the CLI,
+//! `sweep`, the Python package and [`effective_config`]. Adding a scenario is one entry here
+//! (see `docs/ARCHITECTURE.md`).
 
 use crate::config::{self, Test1Config};
-use crate::error::{EngineError, Result};
+use crate::error::{EngineError, Result, config_err};
 use crate::trace::{Trace, sig};
-use crate::{open_loop, test1};
+use crate::{open_loop, test1, test2};
+use serde::Serialize;
 
-/// Names accepted by [`run`].
-pub const SCENARIOS: &[&str] = &["test1", "test2", "open-loop"];
+/// Dotted config overrides, applied in order over a config text.
+pub type Overrides = [(String, toml::Value)];
+
+/// One runnable scenario.
+pub struct Scenario {
+    /// Name used by every shell (`sim-cli sweep`, `evtraction_rs.run`).
+    pub name: &'static str,
+    /// One line on what it is, with its spec section.
+    pub summary: &'static str,
+    /// Prefix of the MCAP schema names (`evtraction.test1.`).
+    pub schema_prefix: &'static str,
+    /// Whether a DTNC weights document may replace the committed network.
+    pub takes_weights: bool,
+    config: fn(&str, &Overrides) -> Result<String>,
+    run: fn(&str, &Overrides, Option<&str>) -> Result<RunOutput>,
+}
+
+impl Scenario {
+    /// The effective config as TOML: every field, defaults filled in, presets expanded, validated.
+    pub fn effective_config(&self, toml_text: &str, overrides: &Overrides) -> Result<String> {
+        (self.config)(toml_text, overrides)
+    }
+
+    /// Runs the scenario with a TOML config text (may be empty), dotted overrides and, where
+    /// [`Scenario::takes_weights`], a DTNC weights document (JSON).
+    pub fn run(
+        &self,
+        toml_text: &str,
+        overrides: &Overrides,
+        weights_json: Option<&str>,
+    ) -> Result<RunOutput> {
+        if weights_json.is_some() && !self.takes_weights {
+            return Err(config_err(
+                "dtnc_weights",
+                format!("only test1 takes DTNC weights, not `{}`", self.name),
+            ));
+        }
+        (self.run)(toml_text, overrides, weights_json)
+    }
+}
+
+/// Every scenario, in the order shells list them.
+pub const REGISTRY: &[Scenario] = &[
+    Scenario {
+        name: "test1",
+        summary: "one Table-1 motor on a bench, ramp to 400 rad/s, load 15 → 20 N·m at 0.4 s (motor §8.1)",
+        schema_prefix: "evtraction.test1.",
+        takes_weights: true,
+        config: test1_config,
+        run: test1_run,
+    },
+    Scenario {
+        name: "test2",
+        summary: "four in-wheel motors on two shared inverters, two turns (vehicle §6.2/§6.3)",
+        schema_prefix: "evtraction.test2.",
+        takes_weights: false,
+        config: test2_config,
+        run: test2_run,
+    },
+    Scenario {
+        name: "open-loop",
+        summary: "the plant at a fixed speed under constant dq voltage from zero current (motor §1)",
+        schema_prefix: "evtraction.open_loop.",
+        takes_weights: false,
+        config: open_loop_config,
+        run: open_loop_run,
+    },
+];
+
+/// The names of [`REGISTRY`], in its order.
+pub const SCENARIOS: [&str; REGISTRY.len()] = {
+    let mut names = [""; REGISTRY.len()];
+    let mut i = 0;
+    while i < REGISTRY.len() {
+        names[i] = REGISTRY[i].name;
+        i += 1;
+    }
+    names
+};
+
+/// The scenario called `name`.
+pub fn find(name: &str) -> Result<&'static Scenario> {
+    REGISTRY
+        .iter()
+        .find(|s| s.name == name)
+        .ok_or_else(|| EngineError::UnknownScenario { name: name.to_string() })
+}
 
 /// What any scenario returns.
 pub struct RunOutput {
@@ -14,99 +102,103 @@ pub struct RunOutput {
     pub scenario: String,
     /// Metrics as JSON (the content of `metrics.json`).
     pub metrics: serde_json::Value,
+    /// `metrics.json` itself: pretty JSON in the metric types' field order.
+    pub metrics_json: String,
+    /// A few lines for a terminal (the metric type's `Display`).
+    pub summary: String,
     /// The recorded trace.
     pub trace: Trace,
     /// sha256 of the full-resolution trace.
     pub digest: String,
 }
 
-/// Effective config of a scenario as TOML (for `--print-config` and Python).
-pub fn effective_config(name: &str, toml_text: &str, overrides: &[(String, toml::Value)]) -> Result<String> {
-    match name {
-        "test1" => {
-            let c: Test1Config = config::load_toml(toml_text, overrides)?;
-            c.validate()?;
-            Ok(config::to_toml(&c))
+impl RunOutput {
+    pub(crate) fn new<M: Serialize + std::fmt::Display>(
+        scenario: &str,
+        m: &M,
+        trace: Trace,
+        digest: String,
+    ) -> Self {
+        Self {
+            scenario: scenario.into(),
+            metrics: serde_json::to_value(m).expect("metrics serialise"),
+            metrics_json: serde_json::to_string_pretty(m).expect("metrics serialise") + "\n",
+            summary: m.to_string(),
+            trace,
+            digest,
         }
-        "test2" => {
-            let c = crate::test2::load_config(toml_text, overrides)?;
-            c.validate()?;
-            Ok(config::to_toml(&c))
-        }
-        "open-loop" => {
-            let c: open_loop::OpenLoopConfig = config::load_toml(toml_text, overrides)?;
-            c.validate()?;
-            Ok(config::to_toml(&c))
-        }
-        other => Err(EngineError::UnknownScenario(other.to_string())),
     }
 }
 
+/// Effective config of scenario `name` as TOML (for `--print-config` and Python).
+pub fn effective_config(name: &str, toml_text: &str, overrides: &Overrides) -> Result<String> {
+    find(name)?.effective_config(toml_text, overrides)
+}
+
 /// Runs scenario `name` with a TOML config text (may be empty) and dotted overrides.
-pub fn run(name: &str, toml_text: &str, overrides: &[(String, toml::Value)]) -> Result<RunOutput> {
-    run_with_weights(name, toml_text, overrides, None)
+pub fn run(name: &str, toml_text: &str, overrides: &Overrides) -> Result<RunOutput> {
+    find(name)?.run(toml_text, overrides, None)
 }
 
 /// As [`run`], with a DTNC weights document (JSON) replacing the committed network (`test1` only).
 pub fn run_with_weights(
     name: &str,
     toml_text: &str,
-    overrides: &[(String, toml::Value)],
+    overrides: &Overrides,
     weights_json: Option<&str>,
 ) -> Result<RunOutput> {
-    if weights_json.is_some() && name != "test1" {
-        return Err(crate::error::config_err(
-            "dtnc_weights",
-            format!("only test1 takes DTNC weights, not `{name}`"),
-        ));
+    find(name)?.run(toml_text, overrides, weights_json)
+}
+
+fn test1_config(text: &str, ov: &Overrides) -> Result<String> {
+    let c: Test1Config = config::load_toml(text, ov)?;
+    c.validate()?;
+    Ok(config::to_toml(&c))
+}
+
+fn test1_run(text: &str, ov: &Overrides, weights: Option<&str>) -> Result<RunOutput> {
+    let c: Test1Config = config::load_toml(text, ov)?;
+    let net = weights.map(crate::models::parse).transpose()?;
+    let (m, trace) = test1::run_with_network(c, net)?;
+    let digest = m.trace_sha256.clone();
+    Ok(RunOutput::new("test1", &m, trace, digest))
+}
+
+fn test2_config(text: &str, ov: &Overrides) -> Result<String> {
+    let c = test2::load_config(text, ov)?;
+    c.validate()?;
+    Ok(config::to_toml(&c))
+}
+
+fn test2_run(text: &str, ov: &Overrides, _: Option<&str>) -> Result<RunOutput> {
+    let (m, trace) = test2::run(test2::load_config(text, ov)?)?;
+    let digest = m.trace_sha256.clone();
+    Ok(RunOutput::new("test2", &m, trace, digest))
+}
+
+fn open_loop_config(text: &str, ov: &Overrides) -> Result<String> {
+    let c: open_loop::OpenLoopConfig = config::load_toml(text, ov)?;
+    c.validate()?;
+    Ok(config::to_toml(&c))
+}
+
+fn open_loop_run(text: &str, ov: &Overrides, _: Option<&str>) -> Result<RunOutput> {
+    let c: open_loop::OpenLoopConfig = config::load_toml(text, ov)?;
+    let rows = open_loop::run(&c)?;
+    let mut trace = Trace::new(
+        vec![
+            sig("t_s", "s", "/motor"),
+            sig("id_a", "A", "/motor"),
+            sig("iq_a", "A", "/motor"),
+            sig("torque_nm", "N*m", "/motor"),
+        ],
+        1,
+    );
+    for r in &rows {
+        trace.record((r[0] * 1e9 + 0.5) as u64, r);
     }
-    match name {
-        "test1" => {
-            let c: Test1Config = config::load_toml(toml_text, overrides)?;
-            let net = weights_json.map(crate::models::parse).transpose()?;
-            let (m, trace) = test1::run_with_network(c, net)?;
-            let digest = m.trace_sha256.clone();
-            Ok(RunOutput {
-                scenario: name.into(),
-                metrics: serde_json::to_value(&m).expect("metrics serialise"),
-                trace,
-                digest,
-            })
-        }
-        "test2" => {
-            let c = crate::test2::load_config(toml_text, overrides)?;
-            let (m, trace) = crate::test2::run(c)?;
-            let digest = m.trace_sha256.clone();
-            Ok(RunOutput {
-                scenario: name.into(),
-                metrics: serde_json::to_value(&m).expect("metrics serialise"),
-                trace,
-                digest,
-            })
-        }
-        "open-loop" => {
-            let c: open_loop::OpenLoopConfig = config::load_toml(toml_text, overrides)?;
-            let rows = open_loop::run(&c)?;
-            let mut trace = Trace::new(
-                vec![
-                    sig("t_s", "s", "/motor"),
-                    sig("id_a", "A", "/motor"),
-                    sig("iq_a", "A", "/motor"),
-                    sig("torque_nm", "N*m", "/motor"),
-                ],
-                1,
-            );
-            for r in &rows {
-                trace.record((r[0] * 1e9 + 0.5) as u64, r);
-            }
-            let digest = trace.digest();
-            Ok(RunOutput {
-                scenario: name.into(),
-                metrics: serde_json::json!({ "scenario": name, "rows": rows.len(), "trace_sha256": digest }),
-                trace,
-                digest,
-            })
-        }
-        other => Err(EngineError::UnknownScenario(format!("{other} (known: {})", SCENARIOS.join(", ")))),
-    }
+    let digest = trace.digest();
+    let m =
+        open_loop::OpenLoopMetrics { scenario: "open-loop", rows: rows.len(), trace_sha256: digest.clone() };
+    Ok(RunOutput::new("open-loop", &m, trace, digest))
 }

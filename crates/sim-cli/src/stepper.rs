@@ -20,8 +20,10 @@ pub trait Stepper {
     fn time_s(&self) -> f64;
     /// The trace so far.
     fn trace(&self) -> &Trace;
-    /// The metrics so far, as the JSON of `metrics.json`.
-    fn metrics_json(&self) -> serde_json::Value;
+    /// The scenario's metric type (what `metrics.json` holds).
+    type Metrics: serde::Serialize + std::fmt::Display;
+    /// The metrics so far.
+    fn metrics_so_far(&self) -> Self::Metrics;
 
     /// Runs `n` control steps (stops at the first error).
     fn step_n(&mut self, n: u64) -> Result<()> {
@@ -41,11 +43,6 @@ pub trait Stepper {
 
     /// A snapshot of the run so far (metrics, a copy of the trace, digest).
     fn snapshot(&self) -> RunOutput {
-        RunOutput {
-            scenario: Self::SCENARIO.into(),
-            metrics: self.metrics_json(),
-            trace: self.trace().clone(),
-            digest: self.trace().digest(),
-        }
+        RunOutput::new(Self::SCENARIO, &self.metrics_so_far(), self.trace().clone(), self.trace().digest())
     }
 }

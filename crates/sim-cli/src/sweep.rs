@@ -32,13 +32,13 @@ impl SweepSpec {
     /// ```
     pub fn from_toml(text: &str) -> Result<Self> {
         let mut t: toml::Table =
-            text.parse().map_err(|e: toml::de::Error| EngineError::Parse(e.to_string()))?;
+            text.parse().map_err(|e: toml::de::Error| EngineError::parse(e.to_string()))?;
         let scenario = match t.remove("scenario") {
             Some(toml::Value::String(s)) => s,
             _ => return Err(config_err("scenario", "a sweep needs `scenario = \"<name>\"`")),
         };
-        if !scenario::SCENARIOS.contains(&scenario.as_str()) {
-            return Err(config_err("scenario", format!("unknown scenario `{scenario}`")));
+        if let Err(e) = scenario::find(&scenario) {
+            return Err(config_err("scenario", e.to_string()));
         }
         let base = match t.remove("base") {
             Some(toml::Value::Table(b)) => toml::to_string(&b).expect("table"),

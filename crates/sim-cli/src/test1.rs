@@ -525,6 +525,7 @@ pub fn run_with_network(cfg: Test1Config, net: Option<nn::AnyMlp<f64>>) -> Resul
 
 impl crate::stepper::Stepper for Test1Sim {
     const SCENARIO: &'static str = "test1";
+    type Metrics = Test1Metrics;
     fn step(&mut self) -> Result<()> {
         Test1Sim::step(self)
     }
@@ -540,8 +541,8 @@ impl crate::stepper::Stepper for Test1Sim {
     fn trace(&self) -> &Trace {
         Test1Sim::trace(self)
     }
-    fn metrics_json(&self) -> serde_json::Value {
-        serde_json::to_value(self.metrics()).expect("metrics serialise")
+    fn metrics_so_far(&self) -> Self::Metrics {
+        self.metrics()
     }
 }
 

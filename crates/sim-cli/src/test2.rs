@@ -1298,6 +1298,7 @@ pub fn run(cfg: Test2Config) -> Result<(Test2Metrics, Trace)> {
 
 impl crate::stepper::Stepper for Test2Sim {
     const SCENARIO: &'static str = "test2";
+    type Metrics = Test2Metrics;
     fn step(&mut self) -> Result<()> {
         Test2Sim::step(self)
     }
@@ -1313,7 +1314,7 @@ impl crate::stepper::Stepper for Test2Sim {
     fn trace(&self) -> &Trace {
         Test2Sim::trace(self)
     }
-    fn metrics_json(&self) -> serde_json::Value {
-        serde_json::to_value(self.metrics()).expect("metrics serialise")
+    fn metrics_so_far(&self) -> Self::Metrics {
+        self.metrics()
     }
 }

@@ -70,7 +70,7 @@ fn fit<const NI: usize>(
     let raw_val: Vec<[f64; 3]> =
         ds.inputs.iter().enumerate().filter(|(i, _)| i % 7 == 6).map(|(_, v)| *v).collect();
     let (net, report) = nn::train_lm::<NI>(&tx, &ty, &vx, &vy, settings, progress)
-        .map_err(|e| EngineError::Parse(format!("training failed: {e}")))?;
+        .map_err(|e| EngineError::Training { message: e.to_string() })?;
     Ok((net, report, raw_val, vy))
 }
 
