@@ -15,8 +15,8 @@ use serde_json::Value;
 const DIGESTS: [(&str, &str); 4] = [
     ("test1_paper", "49798fdd72e658c36b5e8545d7c217ac7b21df44dc7d906d1548b2c683fc3726"),
     ("test1_dtc_encoder", "0eddcfac3d1cb4d96ba6e3574941bf75478c080d9bb091f21b28288c58b66ff9"),
-    ("test2_paper", "919df55f54b3227d772b2ca1b15246e11ebd3be8ccddf2db2666894434cc21c2"),
-    ("test2_hs", "56b4535c78000faa45f42b31ee5b6dcbe846490db7d629ba5313d3aa98431a02"),
+    ("test2_paper", "8edac1a2c823b00ef2d3540716e5f1b01861f31b262f6536a49a587b9dbb9904"),
+    ("test2_hs", "554e951efe435c7566b8b4ebe26038a6ec4a6adcfcef47c22fb29f8f34beb7e8"),
 ];
 
 fn pinned(name: &str) -> &'static str {

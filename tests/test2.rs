@@ -20,7 +20,7 @@ fn test2_paper_force_and_energy_balances() {
     // §6.5 #1: ΣF_z = M g cos θ at every control step (metric) and at every logged row (trace).
     assert!(m.sum_fz_rel_error_max < 1e-9, "{}", m.sum_fz_rel_error_max);
     let mg = 1562.0 * 9.81;
-    let fz: Vec<&[f64]> = (1..=4).map(|i| trace.column(&format!("fz{i}_n")).unwrap()).collect();
+    let fz: Vec<&[f64]> = (1..=4).map(|i| trace.column(&format!("motor/{i}.fz_n")).unwrap()).collect();
     for (r, f1) in fz[0].iter().enumerate() {
         let s = (f1 + fz[2][r]) + (fz[1][r] + fz[3][r]);
         assert!(((s - mg) / mg).abs() < 1e-9, "row {r}: ΣF_z = {s}");

@@ -100,6 +100,113 @@ impl SwitchState {
     }
 }
 
+/// Centre-aligned PWM of the three legs with duties d = (d_a, d_b, d_c) ∈ [0, 1]³ over one control
+/// period T_s (spec motor-control §7.4 item 3, `AnnPwm`): leg x is high for
+/// τ ∈ [T_s(1 − d_x)/2, T_s(1 + d_x)/2), τ the time since the start of the period.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PwmDuties(pub [f64; 3]);
+
+impl PwmDuties {
+    /// Period-average stator voltage (spec §2.1 with S_x replaced by d_x) [V]:
+    /// v̄_α = (V_dc/3)(2d_a − d_b − d_c), v̄_β = (V_dc/√3)(d_b − d_c).
+    #[inline]
+    pub fn average_voltage(self, v_dc: f64) -> AlphaBeta<f64> {
+        let d = self.0;
+        AlphaBeta {
+            alpha: v_dc / 3.0 * (2.0 * d[0] - d[1] - d[2]),
+            beta: v_dc * (1.0 / 1.732_050_807_568_877_2) * (d[1] - d[2]),
+        }
+    }
+
+    /// Period-average DC-link current ī_dc = d_a i_a + d_b i_b + d_c i_c [A] (spec §2.1), for phase
+    /// currents `i` taken as constant over the period.
+    #[inline]
+    pub fn average_dc_current(self, i: Abc<f64>) -> f64 {
+        let d = self.0;
+        d[0] * i.a + d[1] * i.b + d[2] * i.c
+    }
+
+    /// Leg changes in one period: two per leg with 0 < d_x < 1 (on, then off), none at d_x ∈ {0, 1}.
+    #[inline]
+    pub fn leg_changes(self) -> u32 {
+        self.0.iter().filter(|&&x| x > 0.0 && x < 1.0).count() as u32 * 2
+    }
+
+    /// True if leg x (duty `dx`) is high at τ [s] into a period of T_s = `ts` [s].
+    #[inline]
+    fn leg_high(dx: f64, tau: f64, ts: f64) -> bool {
+        tau >= 0.5 * ts * (1.0 - dx) && tau < 0.5 * ts * (1.0 + dx)
+    }
+
+    /// The constant-switch-state segments of the plant sub-step [τ₀, τ₀ + h] (τ [s] since the start
+    /// of the period T_s = `ts`): the sub-step is cut at every switching instant T_s(1 ∓ d_x)/2
+    /// strictly inside it, so that RK4 integrates each piecewise-constant voltage segment exactly
+    /// (spec §7.4 item 3, §1.4). Each segment's state is the one at its midpoint.
+    pub fn segments(self, ts: f64, tau0: f64, h: f64) -> PwmSegments {
+        let tau1 = tau0 + h;
+        let mut cuts = [tau1; 7];
+        let mut n = 0;
+        for dx in self.0 {
+            for e in [0.5 * ts * (1.0 - dx), 0.5 * ts * (1.0 + dx)] {
+                if e > tau0 && e < tau1 {
+                    cuts[n] = e;
+                    n += 1;
+                }
+            }
+        }
+        // Equal values under `total_cmp` have equal bits: the unstable sort is deterministic.
+        cuts[..n].sort_unstable_by(|a, b| a.total_cmp(b));
+        PwmSegments { duties: self, ts, cuts, next: 0, end: n + 1, start: tau0 }
+    }
+}
+
+/// One segment of a PWM sub-step: `[start, start + len)` [s since the period start] with the legs
+/// held at `state`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PwmSegment {
+    /// Segment start τ_a [s].
+    pub start: f64,
+    /// Segment length τ_b − τ_a [s] (> 0).
+    pub len: f64,
+    /// Leg states over the segment.
+    pub state: SwitchState,
+}
+
+/// Iterator over the segments of [`PwmDuties::segments`], in time order (empty segments skipped).
+#[derive(Clone, Debug)]
+pub struct PwmSegments {
+    duties: PwmDuties,
+    ts: f64,
+    /// Sorted cut instants, then τ₀ + h.
+    cuts: [f64; 7],
+    next: usize,
+    end: usize,
+    start: f64,
+}
+
+impl Iterator for PwmSegments {
+    type Item = PwmSegment;
+
+    fn next(&mut self) -> Option<PwmSegment> {
+        while self.next < self.end {
+            let (a, b) = (self.start, self.cuts[self.next]);
+            self.next += 1;
+            self.start = b;
+            if b > a {
+                let mid = 0.5 * (a + b);
+                let [da, db, dc] = self.duties.0;
+                let on = |dx: f64| PwmDuties::leg_high(dx, mid, self.ts);
+                return Some(PwmSegment {
+                    start: a,
+                    len: b - a,
+                    state: SwitchState::from_legs(on(da), on(db), on(dc)),
+                });
+            }
+        }
+        None
+    }
+}
+
 /// DC-link supply (ideal, stiff).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -148,6 +255,52 @@ mod tests {
             if !s.is_zero() {
                 assert!((v.norm() - 2.0 * vdc / 3.0).abs() < 1e-12);
             }
+        }
+    }
+
+    #[test]
+    fn pwm_segments_cut_at_the_switching_instants() {
+        let (ts, h) = (20e-6, 5e-6);
+        // d_a = 0.3: leg a high on [7 µs, 13 µs): cut inside sub-steps 1 and 2.
+        let d = PwmDuties([0.3, 0.0, 0.0]);
+        let all: [(usize, f64, f64, SwitchState); 6] = [
+            (0, 0.0, h, SwitchState::V0),
+            (1, h, 2e-6, SwitchState::V0),
+            (1, 7e-6, 3e-6, SwitchState::V1),
+            (2, 10e-6, 3e-6, SwitchState::V1),
+            (2, 13e-6, 2e-6, SwitchState::V0),
+            (3, 15e-6, h, SwitchState::V0),
+        ];
+        let mut k = 0;
+        for j in 0..4 {
+            for seg in d.segments(ts, j as f64 * h, h) {
+                let (jj, a, len, s) = all[k];
+                assert_eq!((j, s), (jj, seg.state), "segment {k}");
+                assert!((seg.start - a).abs() < 1e-18 && (seg.len - len).abs() < 1e-18, "{seg:?}");
+                k += 1;
+            }
+        }
+        assert_eq!(k, all.len());
+        // Full duty on a leg: one segment per sub-step with the plain active vector.
+        let full = PwmDuties([1.0, 1.0, 0.0]);
+        for j in 0..4 {
+            let mut it = full.segments(ts, j as f64 * h, h);
+            assert_eq!(it.next().map(|s| s.state), Some(SwitchState::V2));
+            assert!(it.next().is_none());
+        }
+        assert_eq!(d.leg_changes(), 2);
+        assert_eq!(full.leg_changes(), 0);
+    }
+
+    #[test]
+    fn pwm_averages_are_the_duty_weighted_switch_states() {
+        let (vdc, i) = (400.0, crate::frames::AlphaBeta::new(12.0, -7.0).to_abc());
+        for s in 0..8u8 {
+            let s = SwitchState(s);
+            let d = PwmDuties([s.a() as u8 as f64, s.b() as u8 as f64, s.c() as u8 as f64]);
+            let (v, w) = (d.average_voltage(vdc), s.voltage(vdc));
+            assert!((v.alpha - w.alpha).abs() < 1e-12 && (v.beta - w.beta).abs() < 1e-12, "{s:?}");
+            assert!((d.average_dc_current(i) - s.dc_current(i)).abs() < 1e-12);
         }
     }
 

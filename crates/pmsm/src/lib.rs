@@ -26,7 +26,7 @@ pub mod trig32;
 
 pub use error::ParamError;
 pub use frames::{Abc, AlphaBeta, Dq};
-pub use inverter::{InverterParams, SwitchState};
+pub use inverter::{InverterParams, PwmDuties, SwitchState};
 pub use math::Real;
 pub use params::{MechParams, MotorParams};
 pub use plant::{Machine, MachineOutputs, MachineState};

@@ -105,6 +105,29 @@ impl Machine {
         (torque - load_torque - self.mech.friction_nms * speed_mech) * self.inv_j
     }
 
+    /// Electrical input power p = (3/2)(v_d i_d + v_q i_q) [W] for the applied rotor-frame voltage `v`
+    /// [V] and current `i` [A] (amplitude-invariant frame, spec §1.1; for the ideal inverter of §2.1
+    /// it is this machine's share of V_dc i_dc).
+    #[inline]
+    pub fn dc_link_power_w(&self, v: Dq<f64>, i: Dq<f64>) -> f64 {
+        1.5 * (v.d * i.d + v.q * i.q)
+    }
+
+    /// Copper loss p_cu = (3/2) R_s (i_d² + i_q²) [W] for the rotor-frame current `i` [A] (spec §1.1).
+    #[inline]
+    pub fn copper_loss_w(&self, i: Dq<f64>) -> f64 {
+        1.5 * self.motor.rs_ohm * (i.d * i.d + i.q * i.q)
+    }
+
+    /// Magnetic energy stored in the machine, W = (3/2)(½L_d i_d² + ½L_q i_q²) [J] at the stator flux
+    /// `psi` [Wb] (spec §1.1, amplitude-invariant frame: power (3/2)v·i). With the permanent-magnet
+    /// flux constant, dW/dt = p − p_cu − T_e Ω.
+    #[inline]
+    pub fn magnetic_energy_j(&self, psi: Dq<f64>) -> f64 {
+        let i = self.current_dq(psi);
+        0.75 * (self.motor.ld_h * i.d * i.d + self.motor.lq_h * i.q * i.q)
+    }
+
     /// Full state derivative for stationary-frame voltage `v_ab` and load torque `load_torque` [N·m]
     /// (positive brakes forward rotation). The stage's own θ_m gives θ_e (spec §1.4).
     #[inline]
@@ -177,6 +200,22 @@ mod tests {
         let x = MachineState { psi, speed_mech: 0.0, theta_mech: 0.7 };
         let o = m.outputs(&x);
         assert!((1.5 * p.p() * o.psi_ab.cross(o.i_ab) - te2).abs() < 1e-9);
+    }
+
+    #[test]
+    fn power_balance_of_the_electrical_equations() {
+        // dW/dt = p − p_cu − T_e Ω along the flux derivative (constant Φ_f), central difference.
+        let m = m();
+        let x = MachineState { psi: m.flux_dq(Dq::new(-15.0, 35.0)), speed_mech: 120.0, theta_mech: 0.3 };
+        let v = Dq::new(-40.0, 90.0);
+        let w_e = m.motor.p() * x.speed_mech;
+        let d = m.flux_derivative(x.psi, v, w_e);
+        let i = m.current_dq(x.psi);
+        let dt = 1e-7;
+        let w = |k: f64| m.magnetic_energy_j(Dq::new(x.psi.d + k * dt * d.d, x.psi.q + k * dt * d.q));
+        let dw = (w(1.0) - w(-1.0)) / (2.0 * dt);
+        let rhs = m.dc_link_power_w(v, i) - m.copper_loss_w(i) - m.torque(x.psi) * x.speed_mech;
+        assert!((dw - rhs).abs() < 1e-6 * rhs.abs().max(1.0), "{dw} vs {rhs}");
     }
 
     #[test]

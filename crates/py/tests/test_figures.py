@@ -78,7 +78,7 @@ def test_test2_unavailable_message(tmp_path, monkeypatch, capsys):
 
 def test_test2_panels_skip_missing_columns(tmp_path):
     t = np.linspace(0.0, 1.0, 101)
-    data = {"t_s": t, "steer_rad": 0.05 * t, "vx_mps": 2.0 * t, "torque1_nm": t, "torque3_nm": -t}
+    data = {"t_s": t, "steer_rad": 0.05 * t, "vx_m_s": 2.0 * t, "motor/1.torque_nm": t, "motor/3.torque_nm": -t}
     paths = figures.plot_test2(data, tmp_path)
     assert [p.name for p in paths] == ["fig12_test2.png", "fig14_test2.png"]
     _assert_pngs(tmp_path, ["fig12_test2.png", "fig14_test2.png"])
@@ -87,3 +87,18 @@ def test_test2_panels_skip_missing_columns(tmp_path):
 def test_unknown_set_syntax_is_rejected():
     with pytest.raises(SystemExit):
         figures.main(["test1", "--set", "no_equals_sign"])
+
+
+def test_test2_mcap_read_back_names_instanced_columns(tmp_path):
+    if "test2" not in ev.SCENARIOS:
+        pytest.skip("engine build without test2")
+    r = ev.run("test2", scenario={"t_end_s": 0.01})
+    p = tmp_path / "trace.mcap"
+    r.to_mcap(p)
+    data = figures.read_mcap(p)
+    counts = data.pop("__channels__")
+    assert set(counts) == {"/vehicle", "/motor/1", "/motor/2", "/motor/3", "/motor/4", "/inverter/a", "/inverter/b"}
+    assert set(data) == set(r.trace)
+    assert {"motor/1.i_alpha_a", "motor/4.psi_beta_wb", "inverter/a.master", "yaw_rate_rad_s"} <= set(data)
+    for name, a in r.trace.items():
+        np.testing.assert_array_equal(data[name], a, err_msg=name)

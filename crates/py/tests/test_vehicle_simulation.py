@@ -19,7 +19,7 @@ def test_stepping_reproduces_run():
     s = sim.state()
     assert s.shape == (10,) and s.dtype == np.float64
     assert abs(s[0] - 20.0) < 0.5  # v_x stays near 20 m/s
-    assert sim.units["vx_mps"] == "m/s"
+    assert sim.units["vx_m_s"] == "m/s"
 
 
 def test_own_steering_turns_the_car_left():

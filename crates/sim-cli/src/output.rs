@@ -17,7 +17,8 @@ pub fn write_json<T: Serialize>(path: &Path, v: &T) -> Result<()> {
     Ok(())
 }
 
-/// Writes the kept rows as CSV; the header names carry the units (`speed_mech_rad_s`).
+/// Writes the kept rows as CSV; the header has the unique column names, with the units
+/// (`speed_mech_rad_s`, `motor/1.fz_n`).
 pub fn write_csv(path: &Path, trace: &Trace) -> Result<()> {
     let mut f = BufWriter::new(File::create(path)?);
     let names: Vec<&str> = trace.signals().iter().map(|s| s.name).collect();
@@ -50,20 +51,22 @@ pub fn write_rows_csv<const N: usize>(path: &Path, header: &str, rows: &[[f64; N
     Ok(())
 }
 
-/// JSON Schema of one channel: an object with one number property per signal.
+/// JSON Schema of one channel: an object with one number property per signal of the topic (named
+/// by the signal's field, so every instance of a topic has the same schema) plus `t_s`.
 fn schema_for(trace: &Trace, topic: &str, name: &str) -> String {
     let mut props = serde_json::Map::new();
     for s in trace.signals().iter().filter(|s| s.topic == topic || s.name == "t_s") {
         props.insert(
-            s.name.to_string(),
+            s.field.to_string(),
             serde_json::json!({ "type": "number", "description": format!("unit: {}", s.unit) }),
         );
     }
     serde_json::json!({ "title": name, "type": "object", "properties": props }).to_string()
 }
 
-/// Writes an MCAP file with one channel per topic of the trace's signals. `prefix` is prepended to
-/// topics (for multi-machine traces); `schema_prefix` names the schemas.
+/// Writes an MCAP file with one channel per topic of the trace's signals; each message's properties
+/// are the fields of the topic (`speed_mech_rad_s` on `/motor/1`, …) and `t_s`. `schema_prefix`
+/// names the schemas.
 pub fn write_mcap(path: &Path, trace: &Trace, schema_prefix: &str) -> Result<()> {
     let mut w = mcap::WriteOptions::new()
         .compression(None)
@@ -91,7 +94,7 @@ pub fn write_mcap(path: &Path, trace: &Trace, schema_prefix: &str) -> Result<()>
         channels.push((cid, idx));
     }
     let cols = trace.columns();
-    let names: Vec<&str> = trace.signals().iter().map(|s| s.name).collect();
+    let fields: Vec<&str> = trace.signals().iter().map(|s| s.field).collect();
     let mut buf = Vec::with_capacity(1024);
     for (r, &t_ns) in trace.log_time_ns().iter().enumerate() {
         for (cid, idx) in &channels {
@@ -103,7 +106,7 @@ pub fn write_mcap(path: &Path, trace: &Trace, schema_prefix: &str) -> Result<()>
                 }
                 let v = cols[i][r];
                 let v = if v.is_finite() { v } else { 0.0 };
-                write!(buf, "\"{}\":{}", names[i], serde_json::Number::from_f64(v).expect("finite"))?;
+                write!(buf, "\"{}\":{}", fields[i], serde_json::Number::from_f64(v).expect("finite"))?;
             }
             buf.push(b'}');
             w.write_to_known_channel(

@@ -12,7 +12,7 @@ use crate::trace::{Signal, Trace, sig};
 use dtc::dtnc::{NeuralSelector, Selector};
 use dtc::{ControllerModel, DriveController, DriveInputs, DriveOutput, DriveSettings, HysteresisTable};
 use observer::Mras;
-use pmsm::{AlphaBeta, Machine, MachineState, SwitchState, rk4_step};
+use pmsm::{AlphaBeta, Machine, MachineState, PwmDuties, SwitchState, rk4_step};
 use serde::Serialize;
 
 /// Signals of the Test 1 trace (sampled at control instants, before the step's integration).
@@ -312,15 +312,12 @@ impl Test1Sim {
         };
         let v_dc = self.cfg.inverter.v_dc_v;
         let duties = match self.cfg.control.controller {
-            ControllerKind::AnnPwm => self.ctrl.selector().duties(),
+            ControllerKind::AnnPwm => self.ctrl.selector().duties().map(PwmDuties),
             _ => None,
         };
         // Voltage over the period: the switch state's, or the period average of the PWM legs.
         let v = match duties {
-            Some(d) => AlphaBeta::new(
-                v_dc / 3.0 * (2.0 * d[0] - d[1] - d[2]),
-                v_dc * (1.0 / 1.732_050_807_568_877_2) * (d[1] - d[2]),
-            ),
+            Some(d) => d.average_voltage(v_dc),
             None => s_now.voltage(v_dc),
         };
         let load = self.load_at(k);
@@ -351,18 +348,18 @@ impl Test1Sim {
             o.theta_elec,
             est.speed_mech,
             est.theta_elec,
-            duties.map_or(s_now.a() as u8 as f64, |d| d[0]),
-            duties.map_or(s_now.b() as u8 as f64, |d| d[1]),
-            duties.map_or(s_now.c() as u8 as f64, |d| d[2]),
+            duties.map_or(s_now.a() as u8 as f64, |d| d.0[0]),
+            duties.map_or(s_now.b() as u8 as f64, |d| d.0[1]),
+            duties.map_or(s_now.c() as u8 as f64, |d| d.0[2]),
             v.alpha,
             v.beta,
-            duties.map_or(s_now.dc_current(i_abc), |d| d[0] * i_abc.a + d[1] * i_abc.b + d[2] * i_abc.c),
+            duties.map_or(s_now.dc_current(i_abc), |d| d.average_dc_current(i_abc)),
         ];
         self.trace.record(k * (self.ts * 1e9 + 0.5) as u64, &row);
         // Leg changes at this control instant count in the window that contains it; a PWM leg with
         // 0 < d < 1 changes twice per period.
         let changes = match duties {
-            Some(d) => d.iter().filter(|&&x| x > 0.0 && x < 1.0).count() as u64 * 2,
+            Some(d) => d.leg_changes() as u64,
             None => self.s_prev.leg_changes(s_now) as u64,
         };
         for w in [&mut self.pre, &mut self.post] {
@@ -457,42 +454,23 @@ impl Test1Sim {
     }
 }
 
-/// One plant sub-step [τ₀, τ₀ + h] of a period with centre-aligned PWM legs (leg x high for
-/// τ ∈ [T_s(1 − d_x)/2, T_s(1 + d_x)/2)): RK4 is split at every switching instant inside the
-/// sub-step, so piecewise-constant voltage segments are integrated exactly (spec §7.4(3)).
+/// One plant sub-step [τ₀, τ₀ + h] of a period with centre-aligned PWM legs: RK4 over each
+/// constant-switch-state segment of [`PwmDuties::segments`] (spec motor-control §7.4(3)).
 #[allow(clippy::too_many_arguments)]
 fn pwm_substep(
     m: &Machine,
     x: &MachineState,
-    d: [f64; 3],
+    d: PwmDuties,
     v_dc: f64,
     tau0: f64,
     h: f64,
     ts: f64,
     load: f64,
 ) -> MachineState {
-    let tau1 = tau0 + h;
-    let mut cuts = [tau1; 8];
-    let mut n = 0;
-    for dx in d {
-        for e in [0.5 * ts * (1.0 - dx), 0.5 * ts * (1.0 + dx)] {
-            if e > tau0 && e < tau1 {
-                cuts[n] = e;
-                n += 1;
-            }
-        }
-    }
-    cuts[..n].sort_by(|a, b| a.total_cmp(b));
     let mut x = *x;
-    let mut a = tau0;
-    for &b in cuts[..n].iter().chain(core::iter::once(&tau1)) {
-        if b > a {
-            let mid = 0.5 * (a + b);
-            let on = |dx: f64| mid >= 0.5 * ts * (1.0 - dx) && mid < 0.5 * ts * (1.0 + dx);
-            let v = SwitchState::from_legs(on(d[0]), on(d[1]), on(d[2])).voltage(v_dc);
-            x = rk4_step(&x, a, b - a, |_, s| m.derivative(s, v, load));
-        }
-        a = b;
+    for seg in d.segments(ts, tau0, h) {
+        let v = seg.state.voltage(v_dc);
+        x = rk4_step(&x, seg.start, seg.len, |_, s| m.derivative(s, v, load));
     }
     x
 }
@@ -559,7 +537,7 @@ mod tests {
             rk4_step(&x, 0.0, dt, |_, y| m.derivative(y, s.voltage(vdc), 3.0))
         };
         // d_a = 0.3: leg a high on [0.35 T_s, 0.65 T_s) = [7 µs, 13 µs): cuts inside sub-steps 1 and 2.
-        let d = [0.3, 0.0, 0.0];
+        let d = PwmDuties([0.3, 0.0, 0.0]);
         let mut x = x0;
         for j in 0..4 {
             x = pwm_substep(&m, &x, d, vdc, j as f64 * h, h, ts, 3.0);
@@ -579,7 +557,7 @@ mod tests {
         let mut x = x0;
         let mut z = x0;
         for j in 0..4 {
-            x = pwm_substep(&m, &x, [1.0, 1.0, 0.0], vdc, j as f64 * h, h, ts, 3.0);
+            x = pwm_substep(&m, &x, PwmDuties([1.0, 1.0, 0.0]), vdc, j as f64 * h, h, ts, 3.0);
             z = step(z, SwitchState::V2, h);
         }
         assert_eq!(x, z);

@@ -128,20 +128,154 @@ impl Drop for StreamDigest {
     }
 }
 
-/// One recorded signal.
+/// One recorded signal: a `field` of a `topic`.
+///
+/// The unique column name (CSV header, [`Trace::column`], the Python dict, the digest) is the field
+/// alone on a single-instance topic (`speed_mech_rad_s` on `/motor`, `vx_m_s` on `/vehicle`) and
+/// `"<topic without the leading slash>.<field>"` on an instanced one (`motor/1.speed_mech_rad_s`),
+/// i.e. the Foxglove message path minus its leading slash. MCAP messages carry the field alone, so
+/// one layout serves every instance of a topic.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Signal {
-    /// Column name, with its unit as suffix (e.g. `speed_mech_rad_s`).
+    /// Unique column name, with its unit as suffix (e.g. `speed_mech_rad_s`, `motor/1.fz_n`).
     pub name: &'static str,
+    /// Field name within the topic's messages (e.g. `fz_n`); equal to `name` on single-instance
+    /// topics.
+    pub field: &'static str,
     /// SI unit string.
     pub unit: &'static str,
     /// MCAP topic the signal is published on.
     pub topic: &'static str,
 }
 
-/// Shorthand constructor.
+/// Shorthand constructor of a signal on a single-instance topic (column name = field).
 pub const fn sig(name: &'static str, unit: &'static str, topic: &'static str) -> Signal {
-    Signal { name, unit, topic }
+    Signal { name, field: name, unit, topic }
+}
+
+/// A fixed-layout trace row: named `f64` fields written into a row slice in declaration order.
+/// Declared with [`trace_row!`], which also gives the row's [`Signal`]s.
+pub trait TraceRow {
+    /// Number of columns.
+    const LEN: usize;
+    /// Writes the fields into `out[..LEN]` in declaration order.
+    fn write(&self, out: &mut [f64]);
+}
+
+/// Writes [`TraceRow`]s one after the other into a full row, so no column offset is written by
+/// hand; [`RowCursor::finish`] checks that the row was filled exactly.
+pub struct RowCursor<'a> {
+    out: &'a mut [f64],
+    at: usize,
+}
+
+impl<'a> RowCursor<'a> {
+    /// Starts at column 0 of `out`.
+    #[inline]
+    pub fn new(out: &'a mut [f64]) -> Self {
+        Self { out, at: 0 }
+    }
+    /// Writes `row` at the cursor and advances past it.
+    #[inline]
+    pub fn put<R: TraceRow>(&mut self, row: &R) {
+        row.write(&mut self.out[self.at..self.at + R::LEN]);
+        self.at += R::LEN;
+    }
+    /// Asserts (debug builds) that every column was written.
+    #[inline]
+    pub fn finish(self) {
+        debug_assert_eq!(self.at, self.out.len(), "trace row not filled");
+    }
+}
+
+/// The signal lists of several [`TraceRow`]s, concatenated at compile time into one list of `N`
+/// (a wrong `N` fails the build when used in a `const`).
+pub const fn concat_signals<const N: usize>(parts: &[&[Signal]]) -> [Signal; N] {
+    let mut out = [sig("", "", ""); N];
+    let (mut p, mut n) = (0, 0);
+    while p < parts.len() {
+        let mut i = 0;
+        while i < parts[p].len() {
+            assert!(n < N, "more signals than columns");
+            out[n] = parts[p][i];
+            n += 1;
+            i += 1;
+        }
+        p += 1;
+    }
+    assert!(n == N, "fewer signals than columns");
+    out
+}
+
+/// Declares a trace row struct with one `f64` field per signal and its [`Signal`] list in one place.
+///
+/// ```
+/// evtraction::trace_row! {
+///     /// One wheel.
+///     pub struct WheelRow in ["wheel/1", "wheel/2"] {
+///         /// Normal load.
+///         fz_n: "N",
+///     }
+/// }
+/// assert_eq!(WheelRow::SIGNALS[1][0].name, "wheel/2.fz_n");
+/// assert_eq!(WheelRow::SIGNALS[1][0].field, "fz_n");
+/// assert_eq!(WheelRow::SIGNALS[1][0].topic, "/wheel/2");
+/// ```
+///
+/// * `struct Name on "/topic" { field: "unit", … }`: a single-instance topic; `Name::SIGNALS` is a
+///   `[Signal; LEN]` whose column names are the field names.
+/// * `struct Name in ["topic/1", "topic/2", …] { … }`: an instanced topic (`/topic/1`, …);
+///   `Name::SIGNALS` is one `[Signal; LEN]` per instance, column names `topic/1.field`.
+///
+/// Either form implements [`TraceRow`] (`write` in declaration order).
+#[macro_export]
+macro_rules! trace_row {
+    (@struct $(#[$m:meta])* $vis:vis $name:ident { $( $(#[$fm:meta])* $f:ident : $unit:literal ),+ $(,)? }) => {
+        $(#[$m])*
+        #[derive(Clone, Copy, Debug, Default, PartialEq)]
+        $vis struct $name {
+            $( $(#[$fm])* #[doc = concat!("Unit: ", $unit, ".")] pub $f: f64, )+
+        }
+        impl $crate::trace::TraceRow for $name {
+            const LEN: usize = [$(stringify!($f)),+].len();
+            #[inline]
+            fn write(&self, out: &mut [f64]) {
+                let v = [$(self.$f),+];
+                out.copy_from_slice(&v);
+            }
+        }
+    };
+    (@instance $inst:literal [$($f:ident : $unit:literal),+]) => {
+        [$( $crate::trace::Signal {
+            name: concat!($inst, ".", stringify!($f)),
+            field: stringify!($f),
+            unit: $unit,
+            topic: concat!("/", $inst),
+        } ),+]
+    };
+    (@instances $name:ident [$($inst:literal),+] $fields:tt) => {
+        impl $name {
+            /// The signals of each instance, in declaration order.
+            pub const SIGNALS: [[$crate::trace::Signal; <$name as $crate::trace::TraceRow>::LEN];
+                [$($inst),+].len()] = [$( $crate::trace_row!(@instance $inst $fields) ),+];
+        }
+    };
+    ($(#[$m:meta])* $vis:vis struct $name:ident on $topic:literal {
+        $( $(#[$fm:meta])* $f:ident : $unit:literal ),+ $(,)?
+    }) => {
+        $crate::trace_row!(@struct $(#[$m])* $vis $name { $( $(#[$fm])* $f : $unit ),+ });
+        impl $name {
+            /// The signals, in declaration order.
+            pub const SIGNALS: [$crate::trace::Signal; <$name as $crate::trace::TraceRow>::LEN] =
+                [$( $crate::trace::sig(stringify!($f), $unit, $topic) ),+];
+        }
+    };
+    ($(#[$m:meta])* $vis:vis struct $name:ident in [$($inst:literal),+ $(,)?] {
+        $( $(#[$fm:meta])* $f:ident : $unit:literal ),+ $(,)?
+    }) => {
+        $crate::trace_row!(@struct $(#[$m])* $vis $name { $( $(#[$fm])* $f : $unit ),+ });
+        $crate::trace_row!(@instances $name [$($inst),+] [$($f : $unit),+]);
+    };
 }
 
 /// A trace: the signal list, the kept (decimated) rows column-wise, and the running digest of the

@@ -168,3 +168,36 @@ fn open_loop_writes_the_documented_csv() {
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("t_end_s"));
 }
+
+/// Test 2's schema: instanced columns `motor/N.<field>` in the CSV, and on MCAP the same field set
+/// for every motor (one Foxglove layout serves `/motor/1` … `/motor/4`), `t_s` in every channel.
+#[test]
+fn test2_topics_share_one_field_set_per_instance() {
+    let out = tmp("t2");
+    let o = bin().args(["test2", "--set", "scenario.t_end_s=0.01", "--out"]).arg(&out).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = std::fs::read_to_string(out.join("trace.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    assert_eq!(header[..3], ["t_s", "steer_rad", "x_m"]);
+    for name in ["yaw_rate_rad_s", "motor/1.speed_mech_rad_s", "motor/4.psi_beta_wb", "inverter/b.master"] {
+        assert!(header.contains(&name), "{name} not in {header:?}");
+    }
+    let bytes = std::fs::read(out.join("trace.mcap")).unwrap();
+    let mut fields = std::collections::BTreeMap::new();
+    for msg in mcap::MessageStream::new(&bytes).unwrap() {
+        let msg = msg.unwrap();
+        let v: serde_json::Value = serde_json::from_slice(&msg.data).unwrap();
+        assert!(v["t_s"].is_number());
+        fields.entry(msg.channel.topic.clone()).or_insert_with(|| keys(&v));
+    }
+    assert_eq!(
+        fields.keys().collect::<Vec<_>>(),
+        ["/inverter/a", "/inverter/b", "/motor/1", "/motor/2", "/motor/3", "/motor/4", "/vehicle"]
+    );
+    for t in ["/motor/2", "/motor/3", "/motor/4"] {
+        assert_eq!(fields[t], fields["/motor/1"], "{t}");
+    }
+    assert_eq!(fields["/inverter/b"], fields["/inverter/a"]);
+    assert!(fields["/motor/1"].contains(&"i_alpha_a".to_string()));
+    assert_eq!(fields["/motor/1"].len(), 20);
+}

@@ -51,8 +51,11 @@ def read_mcap(path: "str | Path") -> Dict[str, np.ndarray]:
     """Reads a ``trace.mcap`` (JSON messages per channel, each with ``t_s``) into column arrays.
 
     Every channel must hold the same number of messages (one per kept trace row); the columns of
-    all channels are merged, ``t_s`` once. Also returns, under the key ``"__channels__"``, a dict
-    topic → message count (not an array; pop it before treating the result as data).
+    all channels are merged, ``t_s`` once. A message property is named by its field; the column
+    name is the field on a single-instance topic (``/vehicle``, ``/motor`` of Test 1) and
+    ``"<topic without the leading slash>.<field>"`` on an instanced topic ``/<name>/<instance>``
+    (``motor/1.fz_n``), as in the engine's trace. Also returns, under the key ``"__channels__"``, a
+    dict topic → message count (not an array; pop it before treating the result as data).
     """
     from mcap.reader import make_reader
 
@@ -72,8 +75,10 @@ def read_mcap(path: "str | Path") -> Dict[str, np.ndarray]:
     for topic, msgs in rows.items():
         if not msgs:
             continue
-        for name in msgs[0]:
-            col = np.fromiter((m[name] for m in msgs), dtype=np.float64, count=len(msgs))
+        instanced = topic.count("/") > 1
+        for field in msgs[0]:
+            col = np.fromiter((m[field] for m in msgs), dtype=np.float64, count=len(msgs))
+            name = f"{topic[1:]}.{field}" if instanced and field != "t_s" else field
             if name in out and name == "t_s":
                 if not np.array_equal(out[name], col):
                     raise ValueError(f"{path}: t_s of {topic} differs from the other channels")
@@ -254,8 +259,9 @@ def plot_test1(
 _WHEELS = (1, 2, 3, 4)
 
 
-def _per_wheel(fmt: str) -> List[Tuple[str, str, dict]]:
-    return [(fmt.format(i), f"M{i}", dict(lw=0.9, color=f"C{i - 1}")) for i in _WHEELS]
+def _per_wheel(field: str) -> List[Tuple[str, str, dict]]:
+    """The column ``motor/N.<field>`` of each motor M1..M4."""
+    return [(f"motor/{i}.{field}", f"M{i}", dict(lw=0.9, color=f"C{i - 1}")) for i in _WHEELS]
 
 
 # (title, y label, [(column, label, style)], x column or None for time)
@@ -263,29 +269,31 @@ _T2_FIGS: Dict[str, List[Tuple[str, str, List[Tuple[str, str, dict]], Optional[s
     "fig12_test2.png": [
         ("(a) steering angle", "δ [rad]", [("steer_rad", "δ", dict(color="C0"))], None),
         ("(b) trajectory", "Y [m]", [("y_m", "path", dict(color="C0"))], "x_m"),
-        ("(c) longitudinal velocity", "v_x [m/s]", [("vx_mps", "v_x", dict(color="C0"))], None),
-        ("(d) lateral velocity", "v_y [m/s]", [("vy_mps", "v_y", dict(color="C0"))], None),
-        ("(e) yaw rate", "r [rad/s]", [("yaw_rate_radps", "r", dict(color="C0"))], None),
+        ("(c) longitudinal velocity", "v_x [m/s]", [("vx_m_s", "v_x", dict(color="C0"))], None),
+        ("(d) lateral velocity", "v_y [m/s]", [("vy_m_s", "v_y", dict(color="C0"))], None),
+        ("(e) yaw rate", "r [rad/s]", [("yaw_rate_rad_s", "r", dict(color="C0"))], None),
     ],
     "fig13_test2.png": [
-        ("(a) longitudinal acceleration", "a_x [m/s²]", [("ax_mps2", "a_x", dict(color="C0"))], None),
-        ("(b) lateral acceleration", "a_y [m/s²]", [("ay_mps2", "a_y", dict(color="C0"))], None),
-        ("(c) traction forces", "F_x [N]", _per_wheel("fx{}_n"), None),
-        ("(d) lateral forces", "F_y [N]", _per_wheel("fy{}_n"), None),
-        ("(e) normal forces", "F_z [N]", _per_wheel("fz{}_n"), None),
-        ("(f) motor speeds", "Ω [rad/s]", _per_wheel("speed{}_rad_s"), None),
+        ("(a) longitudinal acceleration", "a_x [m/s²]", [("ax_m_s2", "a_x", dict(color="C0"))], None),
+        ("(b) lateral acceleration", "a_y [m/s²]", [("ay_m_s2", "a_y", dict(color="C0"))], None),
+        ("(c) traction forces", "F_x [N]", _per_wheel("fx_n"), None),
+        ("(d) lateral forces", "F_y [N]", _per_wheel("fy_n"), None),
+        ("(e) normal forces", "F_z [N]", _per_wheel("fz_n"), None),
+        ("(f) motor speeds", "Ω [rad/s]", _per_wheel("speed_mech_rad_s"), None),
     ],
     "fig14_test2.png": [
-        ("(a) motor torques", "T_em [N·m]", _per_wheel("torque{}_nm"), None),
-        ("(b) load torques", "T_L [N·m]", _per_wheel("load_torque{}_nm"), None),
-        ("(c) phase-a currents", "i_a [A]", _per_wheel("i_a{}_a"), None),
-        ("(d) stator flux magnitudes", "|ψ_s| [Wb]", _per_wheel("flux{}_wb"), None),
+        ("(a) motor torques", "T_em [N·m]", _per_wheel("torque_nm"), None),
+        ("(b) load torques", "T_L [N·m]", _per_wheel("load_torque_nm"), None),
+        ("(c) α-axis currents", "i_sα [A]", _per_wheel("i_alpha_a"), None),
+        ("(d) β-axis currents", "i_sβ [A]", _per_wheel("i_beta_a"), None),
+        ("(e) α-axis fluxes", "ψ_sα [Wb]", _per_wheel("psi_alpha_wb"), None),
+        ("(f) β-axis fluxes", "ψ_sβ [Wb]", _per_wheel("psi_beta_wb"), None),
     ],
 }
 _T2_TITLES = {
     "fig12_test2.png": "Fig. 12 — Test 2: steering, trajectory, velocities, yaw rate",
     "fig13_test2.png": "Fig. 13 — Test 2: accelerations, tyre forces, motor speeds",
-    "fig14_test2.png": "Fig. 14 — Test 2: motor torques, load torques, currents, fluxes",
+    "fig14_test2.png": "Fig. 14 — Test 2: motor torques, load torques, αβ currents, αβ fluxes",
 }
 
 

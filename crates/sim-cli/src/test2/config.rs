@@ -1,0 +1,291 @@
+//! Test 2 configuration and its validation (spec vehicle §6.2, §6.3; motor-control §2.3).
+
+use crate::config::{ControlConfig, ControllerKind, ObserverConfig, SpeedSource, finite, positive};
+use crate::error::{Result, config_err};
+use crate::mmsi::MasterRule;
+use dtc::SmcParams;
+use pmsm::{InverterParams, MotorParams};
+use serde::{Deserialize, Serialize};
+use vehicle::{EdMode, Params, Scenario};
+
+/// Test 2 variant (spec vehicle Decision 2).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Variant {
+    /// `test2.paper` (§6.2): from rest to 2.0 m/s, peak 0.05 rad, kinematic ED.
+    #[default]
+    Paper,
+    /// `test2.hs` (§6.3): flying start at 20 m/s, peak 0.02 rad, steady-state-yaw ED.
+    Hs,
+}
+
+impl Variant {
+    /// Name as in the presets.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Paper => "paper",
+            Self::Hs => "hs",
+        }
+    }
+}
+
+/// Which machine of each pair is master at t = 0.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum InitialMaster {
+    /// M1 (A) and M3 (B), the more loaded front motors at the launch (vehicle Decision 3). Default.
+    #[default]
+    Front,
+    /// M2 (A) and M4 (B).
+    Rear,
+}
+
+/// `[scenario]` of Test 2 (spec vehicle §6.2, §6.3; motor-control §2.3).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Test2Scenario {
+    /// `paper` (default) or `hs`.
+    pub variant: Variant,
+    /// Duration [s]. Default 24 (Decision 1).
+    pub t_end_s: f64,
+    /// Overrides the variant's peak |δ| [rad] (0.05 paper, 0.02 hs) if set.
+    pub peak_steer_rad: Option<f64>,
+    /// Overrides the variant's speed command v* [m/s] (2.0 paper, 20 hs) if set.
+    pub speed_ref_mps: Option<f64>,
+    /// Overrides the variant's ED mode (`kinematic` paper, `steady_state_yaw` hs) if set.
+    pub ed_mode: Option<EdMode>,
+    /// Master-selection signal (motor-control §2.3). Default `load_angle`.
+    pub master_selection: MasterRule,
+    /// Load-angle hysteresis h_ms [deg electrical]. Default 1.
+    pub master_hysteresis_deg: f64,
+    /// Minimum dwell between master changes [s]. Default 1e-3.
+    pub master_dwell_s: f64,
+    /// Hysteresis of the `lower_speed` rule [rad/s]. Default 0.05.
+    pub master_speed_hysteresis_rad_s: f64,
+    /// Hysteresis of the `larger_load_torque` rule [N·m]. Default 1.
+    pub master_torque_hysteresis_nm: f64,
+    /// Master at t = 0. Default `front`.
+    pub initial_master: InitialMaster,
+    /// Flying start: preset the speed loops to the steady torques of vehicle §4
+    /// (`resistance::steady_wheel_torques`). Default true (no effect when starting from rest).
+    pub preset_speed_loop: bool,
+    /// Straight-running metric window [t0, t1) [s]. Default [5, 6].
+    pub straight_window_s: [f64; 2],
+    /// Turn metric windows (right turn, left turn) [s]. Default [[8, 11], [15.5, 18.5]].
+    pub turn_windows_s: [[f64; 2]; 2],
+}
+
+impl Default for Test2Scenario {
+    fn default() -> Self {
+        Self {
+            variant: Variant::Paper,
+            t_end_s: 24.0,
+            peak_steer_rad: None,
+            speed_ref_mps: None,
+            ed_mode: None,
+            master_selection: MasterRule::LoadAngle,
+            master_hysteresis_deg: 1.0,
+            master_dwell_s: 1e-3,
+            master_speed_hysteresis_rad_s: 0.05,
+            master_torque_hysteresis_nm: 1.0,
+            initial_master: InitialMaster::Front,
+            preset_speed_loop: true,
+            straight_window_s: [5.0, 6.0],
+            turn_windows_s: [[8.0, 11.0], [15.5, 18.5]],
+        }
+    }
+}
+
+impl Test2Scenario {
+    /// The vehicle scenario: the variant's preset with the overrides applied.
+    pub fn vehicle_scenario(&self) -> Scenario {
+        let mut s = match self.variant {
+            Variant::Paper => Scenario::paper(),
+            Variant::Hs => Scenario::hs(),
+        };
+        if let Some(v) = self.peak_steer_rad {
+            s.peak_steer_rad = v;
+        }
+        if let Some(v) = self.speed_ref_mps {
+            s.speed_ref_mps = v;
+            if self.variant == Variant::Hs {
+                s.initial_speed_mps = v;
+            }
+        }
+        if let Some(m) = self.ed_mode {
+            s.ed_mode = m;
+        }
+        s.duration_s = self.t_end_s;
+        s
+    }
+}
+
+/// `[output]` of Test 2.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Test2Output {
+    /// Keep every N-th control step in `trace.csv`/`trace.mcap` (the digest covers every step).
+    /// Default 50 (1 ms at 20 µs, vehicle §6.4).
+    pub decimation: u64,
+}
+
+impl Default for Test2Output {
+    fn default() -> Self {
+        Self { decimation: 50 }
+    }
+}
+
+/// Complete Test 2 configuration; every section is optional in TOML.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Test2Config {
+    /// The four (identical) motors (Table 1, `table1_reproduce`).
+    pub motor: MotorParams,
+    /// Both DC links (400 V).
+    pub inverter: InverterParams,
+    /// DTC, SMC and integration settings. Test 2 defaults: speed source `mras` (sensorless); the
+    /// SMC's inertia model is the inertia the speed loop actually drives, [`speed_loop_inertia_kgm2`]
+    /// (35.06 kg·m²: the wheel's J_i = 1.304 plus its quarter of the vehicle mass through the tyre),
+    /// and its friction f_v referred to the motor shaft; c, k, ε, φ keep the spec §6.2 values (the
+    /// gains scale with J). Set `control.smc.inertia_kgm2` yourself if you change `[vehicle]`.
+    pub control: ControlConfig,
+    /// MRAS observers (one per machine).
+    pub observer: ObserverConfig,
+    /// Vehicle parameters (vehicle §0.3, gear ratio, motor inertia and friction).
+    pub vehicle: Params,
+    /// Scenario.
+    pub scenario: Test2Scenario,
+    /// Output decimation.
+    pub output: Test2Output,
+}
+
+impl Default for Test2Config {
+    fn default() -> Self {
+        let p = Params::paper();
+        let g2 = p.gear_ratio * p.gear_ratio;
+        let control = ControlConfig {
+            controller: ControllerKind::Dtc,
+            speed_source: SpeedSource::Mras,
+            smc: SmcParams {
+                inertia_kgm2: speed_loop_inertia_kgm2(&p),
+                friction_nms: p.wheel_friction_nms() / g2,
+                ..SmcParams::default()
+            },
+            ..ControlConfig::default()
+        };
+        Self {
+            motor: MotorParams::default(),
+            inverter: InverterParams::default(),
+            control,
+            observer: ObserverConfig::default(),
+            vehicle: p,
+            scenario: Test2Scenario::default(),
+            output: Test2Output::default(),
+        }
+    }
+}
+
+/// Inertia seen by one motor's speed loop [kg·m²], referred to the motor shaft (motor-control §6.2
+/// "gains scale with J", vehicle §2.1, §2.4): J_i + M R_w²/4, divided by G².
+///
+/// The tyre's slip mode (λ ≈ 2.8·10³ s⁻¹ at 2 m/s, vehicle §2.4) is far faster than the speed loop
+/// (poles at c = 50 and k = 100 s⁻¹), so through the tyre each wheel carries its quarter of the body
+/// mass: 1.304 + 1562·0.294²/4 = 35.06 kg·m². With J_i = 1.304 alone the loop that really drives
+/// 35 kg·m² has K_i/J_eff = 186 s⁻² and ζ ≈ 0.2 (a slow, poorly damped speed loop).
+pub fn speed_loop_inertia_kgm2(p: &Params) -> f64 {
+    let rw = p.wheel_radius_m;
+    (p.wheel_spin_inertia_kgm2() + 0.25 * p.mass_kg * rw * rw) / (p.gear_ratio * p.gear_ratio)
+}
+
+/// Reads a Test 2 config: the TOML `text` and the dotted `overrides` are layered **over the Test 2
+/// defaults** field by field (a `[control]` table that names one field keeps the other Test 2
+/// defaults, e.g. `speed_source = "mras"`), `[motor] preset = …` first. Unknown fields are errors.
+pub fn load_config(text: &str, overrides: &[(String, toml::Value)]) -> Result<Test2Config> {
+    crate::config::load_toml(text, overrides)
+}
+
+impl Test2Config {
+    /// The preset of a variant (`test2.paper`, `test2.hs`).
+    pub fn preset(variant: Variant) -> Self {
+        let mut c = Self::default();
+        c.scenario.variant = variant;
+        c
+    }
+
+    /// Validates every section, naming the offending field.
+    pub fn validate(&self) -> Result<()> {
+        self.motor.validate()?;
+        self.inverter.validate()?;
+        self.control.validate()?;
+        if self.control.controller != ControllerKind::Dtc {
+            return Err(config_err("control.controller", "Test 2 supports only `dtc`"));
+        }
+        self.vehicle
+            .validate()
+            .map_err(|e| config_err(e.field, format!("{} [{}] (got {})", e.expected, e.unit, e.value)))?;
+        let o = &self.observer;
+        if !(o.kp.is_finite() && o.kp >= 0.0) {
+            return Err(config_err("observer.kp", "must be finite and >= 0"));
+        }
+        if !(o.ki.is_finite() && o.ki >= 0.0) {
+            return Err(config_err("observer.ki", "must be finite and >= 0"));
+        }
+        positive("observer.speed_mech_max", o.speed_mech_max)?;
+        let s = &self.scenario;
+        positive("scenario.t_end_s", s.t_end_s)?;
+        if s.t_end_s > 1000.0 {
+            return Err(config_err("scenario.t_end_s", "must be <= 1000 s"));
+        }
+        if let Some(v) = s.peak_steer_rad {
+            finite("scenario.peak_steer_rad", v)?;
+            if v.abs() > 0.5 {
+                return Err(config_err(
+                    "scenario.peak_steer_rad",
+                    format!("must be in [-0.5, 0.5] rad (got {v})"),
+                ));
+            }
+        }
+        if let Some(v) = s.speed_ref_mps {
+            finite("scenario.speed_ref_mps", v)?;
+            if !(0.0..=60.0).contains(&v) {
+                return Err(config_err(
+                    "scenario.speed_ref_mps",
+                    format!("must be in [0, 60] m/s (got {v})"),
+                ));
+            }
+        }
+        if !(s.master_hysteresis_deg.is_finite() && s.master_hysteresis_deg >= 0.0) {
+            return Err(config_err("scenario.master_hysteresis_deg", "must be finite and >= 0 [deg]"));
+        }
+        if !(s.master_dwell_s.is_finite() && s.master_dwell_s >= 0.0) {
+            return Err(config_err("scenario.master_dwell_s", "must be finite and >= 0 [s]"));
+        }
+        if !(s.master_speed_hysteresis_rad_s.is_finite() && s.master_speed_hysteresis_rad_s >= 0.0) {
+            return Err(config_err(
+                "scenario.master_speed_hysteresis_rad_s",
+                "must be finite and >= 0 [rad/s]",
+            ));
+        }
+        if !(s.master_torque_hysteresis_nm.is_finite() && s.master_torque_hysteresis_nm >= 0.0) {
+            return Err(config_err("scenario.master_torque_hysteresis_nm", "must be finite and >= 0 [N*m]"));
+        }
+        for (name, w) in [
+            ("scenario.straight_window_s", s.straight_window_s),
+            ("scenario.turn_windows_s", s.turn_windows_s[0]),
+            ("scenario.turn_windows_s", s.turn_windows_s[1]),
+        ] {
+            if !(w[0].is_finite() && w[1].is_finite() && w[0] >= 0.0 && w[1] > w[0]) {
+                return Err(config_err(name, format!("must satisfy 0 <= t0 < t1 (got {w:?})")));
+            }
+        }
+        let ts = self.control.control_period_s;
+        let step_ns = (ts * 1e9).round();
+        if (step_ns * 1e-9 - ts).abs() > 1e-15 * ts.max(1.0) || step_ns < 1.0 {
+            return Err(config_err("control.control_period_s", "must be a whole number of nanoseconds"));
+        }
+        if self.output.decimation == 0 {
+            return Err(config_err("output.decimation", "must be >= 1"));
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,147 @@
+//! The coupled motor + vehicle ODE of Test 2 and its RK4 step (spec vehicle §2.1, §7, Decisions
+//! 6–8; motor-control §1.1, §1.4, §2.3).
+
+use pmsm::math::Real;
+use pmsm::{AlphaBeta, Dq, Machine, OdeState};
+use vehicle::{Diagnostics, Params, RhsContext, State};
+
+/// Electrical state of one machine in the coupled ODE (motor-control §1.1, §1.4): the rotor-frame
+/// stator flux, the rotor angle and two energy accumulators. The mechanical speed is **not** here:
+/// it is G·Ω_i of the vehicle state (vehicle §2.1).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct MotorElectrical {
+    /// Stator flux ψ_dq [Wb].
+    pub psi: Dq<f64>,
+    /// Mechanical rotor angle θ_m [rad] (unwrapped).
+    pub theta_mech: f64,
+    /// ∫(3/2)(v_d i_d + v_q i_q) dt: electrical energy from the DC link [J].
+    pub elec_energy_j: f64,
+    /// ∫(3/2)R_s(i_d² + i_q²) dt: copper loss [J].
+    pub copper_energy_j: f64,
+}
+
+impl MotorElectrical {
+    #[inline]
+    fn axpy(&self, k: f64, d: &Self) -> Self {
+        Self {
+            psi: Dq::new(self.psi.d + k * d.psi.d, self.psi.q + k * d.psi.q),
+            theta_mech: self.theta_mech + k * d.theta_mech,
+            elec_energy_j: self.elec_energy_j + k * d.elec_energy_j,
+            copper_energy_j: self.copper_energy_j + k * d.copper_energy_j,
+        }
+    }
+}
+
+/// The whole coupled state of vehicle §7: four machines plus the vehicle.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CoupledState {
+    /// Machines in wheel order (M1..M4 = code 0..3).
+    pub motors: [MotorElectrical; 4],
+    /// Vehicle body, wheels and energy accumulators.
+    pub vehicle: State,
+}
+
+impl OdeState for CoupledState {
+    #[inline]
+    fn axpy(&self, k: f64, d: &Self) -> Self {
+        Self {
+            motors: core::array::from_fn(|i| self.motors[i].axpy(k, &d.motors[i])),
+            vehicle: self.vehicle.axpy(k, &d.vehicle),
+        }
+    }
+}
+
+/// The coupled right-hand side (vehicle §7, motor-control §1.1, §2.3): both inverters' voltages
+/// `v_side` (A, B) held, wheel angles `delta_wheel` held. Returns the derivative, the vehicle
+/// diagnostics of this stage and the air-gap torques T_em,i [N·m].
+#[inline]
+pub fn coupled_rhs(
+    m: &Machine,
+    p: &Params,
+    x: &CoupledState,
+    v_side: &[AlphaBeta<f64>; 2],
+    delta_wheel: &[f64; 4],
+) -> (CoupledState, Diagnostics, [f64; 4]) {
+    coupled_rhs_with(m, &RhsContext::new(p, delta_wheel), x, v_side)
+}
+
+/// [`coupled_rhs`] with the vehicle constants and held wheel angles of `ctx` (one
+/// [`RhsContext`] per control period, vehicle §7). Bit-identical to [`coupled_rhs`].
+#[inline]
+pub fn coupled_rhs_with(
+    m: &Machine,
+    ctx: &RhsContext,
+    x: &CoupledState,
+    v_side: &[AlphaBeta<f64>; 2],
+) -> (CoupledState, Diagnostics, [f64; 4]) {
+    let (dm, te, wheel_torque) = motors_rhs(m, ctx.params(), x, v_side);
+    let (dv, diag) = vehicle::rhs_with(ctx, &x.vehicle, &wheel_torque);
+    (CoupledState { motors: dm, vehicle: dv }, diag, te)
+}
+
+/// The derivative of [`coupled_rhs_with`] alone (RK4 stages whose diagnostics are not logged).
+#[inline]
+pub(super) fn coupled_derivative(
+    m: &Machine,
+    ctx: &RhsContext,
+    x: &CoupledState,
+    v_side: &[AlphaBeta<f64>; 2],
+) -> CoupledState {
+    let (dm, _, wheel_torque) = motors_rhs(m, ctx.params(), x, v_side);
+    CoupledState { motors: dm, vehicle: vehicle::derivative_with(ctx, &x.vehicle, &wheel_torque) }
+}
+
+/// Machine part of the coupled right-hand side: the four electrical derivatives, the air-gap
+/// torques T_em,i and the wheel drive torques G·T_em,i [N·m].
+#[inline(always)]
+fn motors_rhs(
+    m: &Machine,
+    p: &Params,
+    x: &CoupledState,
+    v_side: &[AlphaBeta<f64>; 2],
+) -> ([MotorElectrical; 4], [f64; 4], [f64; 4]) {
+    let pp = m.motor.p();
+    let mut dm = [MotorElectrical::default(); 4];
+    let mut te = [0.0; 4];
+    // The four sin/cos first, in a row (independent of each other and of what follows).
+    let sc: [(f64, f64); 4] = core::array::from_fn(|i| Real::sin_cos(pp * x.motors[i].theta_mech));
+    for i in 0..4 {
+        let xm = &x.motors[i];
+        let speed_mech = p.motor_speed_mech(x.vehicle.wheel_speed[i]);
+        let (s, c) = sc[i];
+        let v = v_side[i / 2].to_dq(s, c);
+        let cur = m.current_dq(xm.psi);
+        te[i] = m.torque(xm.psi);
+        dm[i] = MotorElectrical {
+            psi: m.flux_derivative(xm.psi, v, pp * speed_mech),
+            theta_mech: speed_mech,
+            elec_energy_j: m.dc_link_power_w(v, cur),
+            copper_energy_j: m.copper_loss_w(cur),
+        };
+    }
+    let wheel_torque = [
+        p.wheel_torque_from_motor(te[0]),
+        p.wheel_torque_from_motor(te[1]),
+        p.wheel_torque_from_motor(te[2]),
+        p.wheel_torque_from_motor(te[3]),
+    ];
+    (dm, te, wheel_torque)
+}
+
+/// One classical RK4 step of the coupled state (motor-control §1.4, vehicle §7) from the first
+/// stage's derivative `k1` (evaluated by the caller, with or without diagnostics).
+#[inline]
+pub(super) fn rk4_coupled(
+    m: &Machine,
+    ctx: &RhsContext,
+    x: &CoupledState,
+    k1: &CoupledState,
+    h: f64,
+    v_side: &[AlphaBeta<f64>; 2],
+) -> CoupledState {
+    let k2 = coupled_derivative(m, ctx, &x.axpy(0.5 * h, k1), v_side);
+    let k3 = coupled_derivative(m, ctx, &x.axpy(0.5 * h, &k2), v_side);
+    let k4 = coupled_derivative(m, ctx, &x.axpy(h, &k3), v_side);
+    let (h6, h3) = (h / 6.0, h / 3.0);
+    x.axpy(h6, k1).axpy(h3, &k2).axpy(h3, &k3).axpy(h6, &k4)
+}

@@ -1,0 +1,401 @@
+//! The Test 2 simulation: construction, the control step (vehicle §7: sample → controllers →
+//! hold → N_sub RK4 sub-steps) and the recorder (trace row and metric accumulators).
+
+use super::config::{InitialMaster, Test2Config};
+use super::coupled::{CoupledState, MotorElectrical, coupled_derivative, coupled_rhs_with, rk4_coupled};
+use super::metrics::{EnergyMetrics, InverterMetrics, StepSample, Test2Acc, Test2Metrics};
+use super::signals::{N_COLS, SIGNALS, Sample};
+use crate::config::SpeedSource;
+use crate::error::{EngineError, Result, config_err};
+use crate::mmsi::{self, MmsiDrive, MmsiInputs, MmsiOutput, MmsiSettings, PairSpeedSource};
+use crate::trace::Trace;
+use pmsm::math::{Real, wrap_2pi};
+use pmsm::{AlphaBeta, Dq, Machine, MechParams};
+use vehicle::{Params, RhsContext, Scenario};
+
+/// A Test 2 simulation that can be stepped or run to the end.
+pub struct Test2Sim {
+    cfg: Test2Config,
+    p: Params,
+    sc: Scenario,
+    machine: Machine,
+    ctx: RhsContext,
+    x: CoupledState,
+    start: CoupledState,
+    drives: [MmsiDrive; 2],
+    k: u64,
+    n_end: u64,
+    ts: f64,
+    h: f64,
+    step_ns: u64,
+    n_sub: u32,
+    trace: Trace,
+    /// Steering override δ [rad] (Python experiments); `None` = the scenario timeline.
+    steer_override: Option<f64>,
+    /// Vehicle speed-reference override v* [m/s]; `None` = the scenario timeline.
+    speed_override: Option<f64>,
+    i_limit: f64,
+    acc: Test2Acc,
+}
+
+/// Index of the front motor of inverter `side` (0 = A, 1 = B) in wheel order.
+#[inline]
+const fn front_of(side: usize) -> usize {
+    2 * side
+}
+
+impl Test2Sim {
+    /// Validates the config and builds the simulation at t = 0.
+    pub fn new(cfg: Test2Config) -> Result<Self> {
+        cfg.validate()?;
+        let p = cfg.vehicle;
+        let sc = cfg.scenario.vehicle_scenario();
+        let g = p.gear_ratio;
+        let machine = Machine::new(
+            cfg.motor,
+            MechParams {
+                inertia_kgm2: p.wheel_spin_inertia_kgm2() / (g * g),
+                friction_nms: p.motor_friction_nms,
+            },
+        )?;
+        let c = &cfg.control;
+        let ts = c.control_period_s;
+        let step_ns = (ts * 1e9).round() as u64;
+        let ms = c.model_scale;
+        let model = cfg.motor.scaled(ms.rs, ms.ld, ms.lq, ms.flux_pm);
+        let v0 = sc.initial_state(&p);
+        let x = CoupledState {
+            motors: [MotorElectrical {
+                psi: Dq::new(cfg.motor.flux_pm_wb, 0.0),
+                ..MotorElectrical::default()
+            }; 4],
+            vehicle: v0,
+        };
+        let mut mras = cfg.observer.params(&model, ts, 0.0);
+        let s = &cfg.scenario;
+        let drive = mmsi::drive_settings(
+            &model,
+            ts,
+            c.speed_divider,
+            c.flux_estimator,
+            c.smc,
+            c.flux_cap.then_some(cfg.inverter.v_dc_v),
+        );
+        let mut drives = Vec::with_capacity(2);
+        for side in 0..2 {
+            let w0 = p.motor_speed_mech(v0.wheel_speed[front_of(side)]);
+            mras.speed_elec0 = model.p() * w0;
+            let set = MmsiSettings {
+                drive,
+                flux_band_wb: c.flux_band_wb,
+                torque_band_nm: c.torque_band_nm,
+                zero_vector: c.zero_vector,
+                mras,
+                speed_source: match c.speed_source {
+                    SpeedSource::Mras => PairSpeedSource::Mras,
+                    SpeedSource::Encoder => PairSpeedSource::Encoder,
+                },
+                rule: s.master_selection,
+                angle_hysteresis_rad: s.master_hysteresis_deg.to_radians(),
+                speed_hysteresis_rad_s: s.master_speed_hysteresis_rad_s,
+                torque_hysteresis_nm: s.master_torque_hysteresis_nm,
+                dwell_steps: (s.master_dwell_s / ts).round() as u64,
+                initial_master: match s.initial_master {
+                    InitialMaster::Front => 0,
+                    InitialMaster::Rear => 1,
+                },
+                v_dc_v: cfg.inverter.v_dc_v,
+                delay_one_sample: c.delay_one_sample,
+            };
+            let mut d = MmsiDrive::new(set)?;
+            if sc.initial_speed_mps != 0.0 && s.preset_speed_loop {
+                let t = vehicle::resistance::steady_wheel_torques(&p, sc.initial_speed_mps);
+                let wheel = 2 * side + set.initial_master;
+                d.preset_speed_loop(w0, t[wheel] / g, &c.smc);
+            }
+            drives.push(d);
+        }
+        let drives: [MmsiDrive; 2] = drives.try_into().map_err(|_| config_err("control", "two drives"))?;
+        let n_end = sc.steps(step_ns);
+        let n_sec = (cfg.scenario.t_end_s.ceil() as usize).max(1);
+        Ok(Self {
+            p,
+            sc,
+            machine,
+            ctx: RhsContext::new(&p, &[0.0; 4]),
+            x,
+            start: x,
+            drives,
+            k: 0,
+            n_end,
+            ts,
+            h: ts / c.n_sub as f64,
+            step_ns,
+            n_sub: c.n_sub,
+            trace: Trace::new(SIGNALS.to_vec(), cfg.output.decimation),
+            steer_override: None,
+            speed_override: None,
+            i_limit: 20.0 * cfg.motor.i_max_a,
+            acc: Test2Acc::new(s, n_sec),
+            cfg,
+        })
+    }
+
+    /// The config in force.
+    pub fn config(&self) -> &Test2Config {
+        &self.cfg
+    }
+    /// Control steps taken.
+    pub fn step_index(&self) -> u64 {
+        self.k
+    }
+    /// Steps of the full scenario.
+    pub fn steps_total(&self) -> u64 {
+        self.n_end
+    }
+    /// Simulated time [s].
+    pub fn time_s(&self) -> f64 {
+        self.k as f64 * self.ts
+    }
+    /// The coupled state.
+    pub fn state(&self) -> &CoupledState {
+        &self.x
+    }
+    /// The master–slave drive of inverter `side` (0 = A, right: M1, M2; 1 = B, left: M3, M4).
+    pub fn drive(&self, side: usize) -> Option<&MmsiDrive> {
+        self.drives.get(side)
+    }
+
+    /// Overrides the steering angle δ [rad] from the next step on (`None`: back to the timeline).
+    pub fn set_steering(&mut self, delta_rad: Option<f64>) {
+        self.steer_override = delta_rad;
+    }
+
+    /// Overrides the vehicle speed reference v* [m/s] from the next step on (`None`: back to the
+    /// timeline).
+    pub fn set_speed_ref(&mut self, v_mps: Option<f64>) {
+        self.speed_override = v_mps;
+    }
+    /// The trace so far.
+    pub fn trace(&self) -> &Trace {
+        &self.trace
+    }
+    /// The two drives (A, B).
+    pub fn drives(&self) -> &[MmsiDrive; 2] {
+        &self.drives
+    }
+
+    /// Advances one control period (vehicle §7: sample → controllers → hold → N_sub RK4 sub-steps).
+    pub fn step(&mut self) -> Result<()> {
+        let k = self.k;
+        let t = k as f64 * self.ts;
+        let (p, m) = (&self.p, &self.machine);
+        let g = p.gear_ratio;
+        let pp = m.motor.p();
+        // 1. Timeline and ED from the integer tick (vehicle §5.2, §6.2).
+        let delta = self.steer_override.unwrap_or_else(|| self.sc.steering(k, self.step_ns));
+        let v_ref = self.speed_override.unwrap_or_else(|| self.sc.speed_ref(k, self.step_ns));
+        let refs = vehicle::side_refs(p, v_ref, delta, self.sc.ed_mode);
+        let motor_ref = [g * refs.right, g * refs.left];
+        // 2. Sample the machines at t_k.
+        let mut i_ab = [AlphaBeta::ZERO; 4];
+        let mut psi_ab = [AlphaBeta::ZERO; 4];
+        let mut theta_e = [0.0; 4];
+        let mut speed = [0.0; 4];
+        for i in 0..4 {
+            let xm = &self.x.motors[i];
+            theta_e[i] = wrap_2pi(pp * xm.theta_mech);
+            let (s, c) = Real::sin_cos(theta_e[i]);
+            i_ab[i] = m.current_dq(xm.psi).to_alpha_beta(s, c);
+            psi_ab[i] = xm.psi.to_alpha_beta(s, c);
+            speed[i] = p.motor_speed_mech(self.x.vehicle.wheel_speed[i]);
+        }
+        // 3. Both master–slave drives (motor-control §2.3, §3.7).
+        let mut outs = [MmsiOutput::default(); 2];
+        for side in 0..2 {
+            let (a, b) = (2 * side, 2 * side + 1);
+            let inp = MmsiInputs {
+                i_ab: [i_ab[a], i_ab[b]],
+                theta_elec: [theta_e[a], theta_e[b]],
+                speed_mech: [speed[a], speed[b]],
+                speed_ref: motor_ref[side],
+                accel_ref: 0.0,
+            };
+            outs[side] = self.drives[side].update(&inp);
+        }
+        let v_side = [self.drives[0].voltage(), self.drives[1].voltage()];
+        self.ctx.set_steering(&vehicle::steering::wheel_angles_for(p, delta));
+        // 4. N_sub RK4 sub-steps of the whole coupled state, inputs held (Decision 6); the first
+        //    stage's diagnostics and torques are those of the sampled state.
+        let start = self.x;
+        let ctx = &self.ctx;
+        let (k1, diag, te) = coupled_rhs_with(m, ctx, &start, &v_side);
+        let mut x = rk4_coupled(m, ctx, &start, &k1, self.h, &v_side);
+        for _ in 1..self.n_sub {
+            let k1 = coupled_derivative(m, ctx, &x, &v_side);
+            x = rk4_coupled(m, ctx, &x, &k1, self.h, &v_side);
+        }
+        self.x = x;
+        let sample = Sample {
+            t,
+            x: &start,
+            dg: &diag,
+            te: &te,
+            delta,
+            motor_ref: &motor_ref,
+            outs: &outs,
+            i_ab: &i_ab,
+            psi_ab: &psi_ab,
+        };
+        self.record(k, &sample);
+        self.k += 1;
+        self.check_divergence()
+    }
+
+    /// Records step `k`: the trace row (every step enters the digest) and the metrics.
+    fn record(&mut self, k: u64, sample: &Sample) {
+        let p = &self.p;
+        let mut row = [0.0; N_COLS];
+        sample.row(p).write(&mut row);
+        let t_ns = k * self.step_ns;
+        self.trace.record(t_ns, &row);
+        let v = &sample.x.vehicle;
+        let speed: [f64; 4] = core::array::from_fn(|i| p.motor_speed_mech(v.wheel_speed[i]));
+        let step = StepSample {
+            k,
+            t: sample.t,
+            t_ns,
+            v,
+            dg: sample.dg,
+            te: sample.te,
+            speed: &speed,
+            delta: sample.delta,
+            motor_ref: sample.motor_ref,
+            master: [sample.outs[0].master, sample.outs[1].master],
+        };
+        self.acc.push(p, self.sc.speed_ref_mps, &step);
+    }
+
+    fn check_divergence(&self) -> Result<()> {
+        let v = &self.x.vehicle;
+        let mut bad = None;
+        if !(v.vx.is_finite() && v.vy.is_finite() && v.r.is_finite()) {
+            bad = Some("non-finite vehicle state".to_string());
+        }
+        for (i, xm) in self.x.motors.iter().enumerate() {
+            let cur = self.machine.current_dq(xm.psi);
+            if !(cur.d.is_finite() && cur.q.is_finite() && v.wheel_speed[i].is_finite()) {
+                bad = Some(format!("non-finite state of motor M{}", i + 1));
+            } else if cur.norm() > self.i_limit {
+                bad = Some(format!("stator current of M{} {:.1} A exceeds 20 x i_max_a", i + 1, cur.norm()));
+            } else if v.wheel_speed[i].abs() > 2000.0 {
+                bad = Some(format!("wheel {} speed {:.1} rad/s runaway", i + 1, v.wheel_speed[i]));
+            }
+        }
+        match bad {
+            None => Ok(()),
+            Some(detail) => Err(EngineError::Diverged { t_s: self.time_s(), step: self.k, detail }),
+        }
+    }
+
+    /// Energy terms between t = 0 and now.
+    pub fn energy(&self) -> EnergyMetrics {
+        let (x, x0, m, p) = (&self.x, &self.start, &self.machine, &self.p);
+        let sum4 = |f: &dyn Fn(&MotorElectrical) -> f64, s: &CoupledState| {
+            (f(&s.motors[0]) + f(&s.motors[2])) + (f(&s.motors[1]) + f(&s.motors[3]))
+        };
+        let dc = sum4(&|e| e.elec_energy_j, x) - sum4(&|e| e.elec_energy_j, x0);
+        let cu = sum4(&|e| e.copper_energy_j, x) - sum4(&|e| e.copper_energy_j, x0);
+        let wm = sum4(&|e| m.magnetic_energy_j(e.psi), x) - sum4(&|e| m.magnetic_energy_j(e.psi), x0);
+        let drive = x.vehicle.energy.drive_j - x0.vehicle.energy.drive_j;
+        let dk = x.vehicle.kinetic_energy_j(p) - x0.vehicle.kinetic_energy_j(p);
+        let diss = x.vehicle.energy.dissipated_j() - x0.vehicle.energy.dissipated_j();
+        EnergyMetrics {
+            dc_j: dc,
+            copper_j: cu,
+            magnetic_delta_j: wm,
+            drive_j: drive,
+            kinetic_delta_j: dk,
+            dissipated_j: diss,
+            residual_j: dc - cu - wm - dk - diss,
+        }
+    }
+
+    /// Metrics of the run so far.
+    pub fn metrics(&self) -> Test2Metrics {
+        let e = self.energy();
+        let inverter = |side: usize| {
+            let d = &self.drives[side];
+            let a = 2 * side;
+            let b = 2 * side + 1;
+            let dc = |s: &CoupledState| s.motors[a].elec_energy_j + s.motors[b].elec_energy_j;
+            InverterMetrics {
+                side: if side == 0 { "right" } else { "left" },
+                master_switches: d.master_switches(),
+                master_final: 2 * side + d.master() + 1,
+                slave_speed_diff_max_rad_s: self.acc.diff_max[side],
+                slave_speed_diff_max_after_1s_rad_s: self.acc.diff_max_after_1s[side],
+                slave_speed_diff_std_per_second_rad_s: self.acc.diff_per_second[side]
+                    .iter()
+                    .filter(|s| s.count() > 0)
+                    .map(|s| s.std())
+                    .collect(),
+                dc_energy_j: dc(&self.x) - dc(&self.start),
+            }
+        };
+        Test2Metrics {
+            scenario: "test2",
+            variant: self.cfg.scenario.variant.name(),
+            speed_source: self.cfg.control.speed_source,
+            master_selection: self.cfg.scenario.master_selection,
+            control_period_s: self.ts,
+            t_end_s: self.cfg.scenario.t_end_s,
+            steps: self.k,
+            trace_sha256: self.trace.digest(),
+            straight: self.acc.straight(),
+            turns: [self.acc.turns[0].summary(&self.p), self.acc.turns[1].summary(&self.p)],
+            launch: self.acc.launch(),
+            friction_utilisation_max: self.acc.rho_max,
+            slip_abs_max_after_1s: self.acc.slip_max_after_1s,
+            sum_fz_rel_error_max: self.acc.sum_fz_err_max,
+            energy_balance_residual_rel: if e.dc_j != 0.0 { (e.residual_j / e.dc_j).abs() } else { 0.0 },
+            energy: e,
+            inverters: [inverter(0), inverter(1)],
+        }
+    }
+
+    /// Consumes the simulation, returning metrics and trace.
+    pub fn finish(self) -> (Test2Metrics, Trace) {
+        let m = self.metrics();
+        (m, self.trace)
+    }
+}
+
+/// Runs Test 2 to the end.
+pub fn run(cfg: Test2Config) -> Result<(Test2Metrics, Trace)> {
+    let mut sim = Test2Sim::new(cfg)?;
+    crate::stepper::Stepper::run_to_end(&mut sim)?;
+    Ok(sim.finish())
+}
+
+impl crate::stepper::Stepper for Test2Sim {
+    const SCENARIO: &'static str = "test2";
+    fn step(&mut self) -> Result<()> {
+        Test2Sim::step(self)
+    }
+    fn step_index(&self) -> u64 {
+        Test2Sim::step_index(self)
+    }
+    fn steps_total(&self) -> u64 {
+        Test2Sim::steps_total(self)
+    }
+    fn time_s(&self) -> f64 {
+        Test2Sim::time_s(self)
+    }
+    fn trace(&self) -> &Trace {
+        Test2Sim::trace(self)
+    }
+    fn metrics_json(&self) -> serde_json::Value {
+        serde_json::to_value(self.metrics()).expect("metrics serialise")
+    }
+}
