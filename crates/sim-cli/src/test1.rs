@@ -8,47 +8,52 @@ use crate::config::{ControllerKind, SpeedSource, Test1Config};
 use crate::error::{EngineError, Result};
 use crate::metrics::{ObserverAcc, ObserverMetrics, SpeedMetrics, SpeedTracker, WindowAcc, WindowMetrics};
 use crate::noise::Gaussian;
-use crate::trace::{Signal, Trace, sig};
+use crate::trace::{Signal, Trace, TraceRow};
 use dtc::dtnc::{NeuralSelector, Selector};
 use dtc::{ControllerModel, DriveController, DriveInputs, DriveOutput, DriveSettings, HysteresisTable};
 use observer::Mras;
 use pmsm::{AlphaBeta, Machine, MachineState, PwmDuties, SwitchState, rk4_step};
 use serde::Serialize;
 
-/// Signals of the Test 1 trace (sampled at control instants, before the step's integration).
-pub const SIGNALS: &[Signal] = &[
-    sig("t_s", "s", "/motor"),
-    sig("speed_mech_rad_s", "rad/s", "/motor"),
-    sig("speed_ref_rad_s", "rad/s", "/control"),
-    sig("speed_filtered_rad_s", "rad/s", "/control"),
-    sig("torque_nm", "N*m", "/motor"),
-    sig("torque_ref_nm", "N*m", "/control"),
-    sig("torque_est_nm", "N*m", "/control"),
-    sig("load_torque_nm", "N*m", "/motor"),
-    sig("flux_wb", "Wb", "/motor"),
-    sig("flux_ref_wb", "Wb", "/control"),
-    sig("flux_est_wb", "Wb", "/control"),
-    sig("psi_alpha_wb", "Wb", "/motor"),
-    sig("psi_beta_wb", "Wb", "/motor"),
-    sig("psi_alpha_est_wb", "Wb", "/control"),
-    sig("psi_beta_est_wb", "Wb", "/control"),
-    sig("i_alpha_a", "A", "/motor"),
-    sig("i_beta_a", "A", "/motor"),
-    sig("i_a_a", "A", "/motor"),
-    sig("i_b_a", "A", "/motor"),
-    sig("i_c_a", "A", "/motor"),
-    sig("i_d_a", "A", "/motor"),
-    sig("i_q_a", "A", "/motor"),
-    sig("theta_elec_rad", "rad", "/motor"),
-    sig("speed_est_rad_s", "rad/s", "/observer"),
-    sig("theta_elec_est_rad", "rad", "/observer"),
-    sig("s_a", "1", "/inverter"),
-    sig("s_b", "1", "/inverter"),
-    sig("s_c", "1", "/inverter"),
-    sig("v_alpha_v", "V", "/inverter"),
-    sig("v_beta_v", "V", "/inverter"),
-    sig("i_dc_a", "A", "/inverter"),
-];
+crate::trace_row! {
+    /// One Test 1 trace row (sampled at control instants, before the step's integration).
+    pub struct Test1Row {
+        t_s: "s" on "/motor",
+        speed_mech_rad_s: "rad/s" on "/motor",
+        speed_ref_rad_s: "rad/s" on "/control",
+        speed_filtered_rad_s: "rad/s" on "/control",
+        torque_nm: "N*m" on "/motor",
+        torque_ref_nm: "N*m" on "/control",
+        torque_est_nm: "N*m" on "/control",
+        load_torque_nm: "N*m" on "/motor",
+        flux_wb: "Wb" on "/motor",
+        flux_ref_wb: "Wb" on "/control",
+        flux_est_wb: "Wb" on "/control",
+        psi_alpha_wb: "Wb" on "/motor",
+        psi_beta_wb: "Wb" on "/motor",
+        psi_alpha_est_wb: "Wb" on "/control",
+        psi_beta_est_wb: "Wb" on "/control",
+        i_alpha_a: "A" on "/motor",
+        i_beta_a: "A" on "/motor",
+        i_a_a: "A" on "/motor",
+        i_b_a: "A" on "/motor",
+        i_c_a: "A" on "/motor",
+        i_d_a: "A" on "/motor",
+        i_q_a: "A" on "/motor",
+        theta_elec_rad: "rad" on "/motor",
+        speed_est_rad_s: "rad/s" on "/observer",
+        theta_elec_est_rad: "rad" on "/observer",
+        s_a: "1" on "/inverter",
+        s_b: "1" on "/inverter",
+        s_c: "1" on "/inverter",
+        v_alpha_v: "V" on "/inverter",
+        v_beta_v: "V" on "/inverter",
+        i_dc_a: "A" on "/inverter",
+    }
+}
+
+/// Signals of the Test 1 trace, in the column order of [`Test1Row`].
+pub const SIGNALS: &[Signal] = &Test1Row::SIGNALS;
 
 /// Test 1 metrics (`metrics.json`).
 #[derive(Clone, Debug, Serialize)]
@@ -322,40 +327,42 @@ impl Test1Sim {
         };
         let load = self.load_at(k);
         let i_abc = o.i_ab.to_abc();
-        let row = [
-            t,
-            o.speed_mech,
-            speed_ref,
-            out.smc.speed_filtered,
-            o.torque,
-            out.torque_ref,
-            out.estimate.torque,
-            load,
-            o.psi_ab.norm(),
-            out.flux_ref,
-            out.estimate.magnitude,
-            o.psi_ab.alpha,
-            o.psi_ab.beta,
-            out.estimate.psi.alpha,
-            out.estimate.psi.beta,
-            o.i_ab.alpha,
-            o.i_ab.beta,
-            i_abc.a,
-            i_abc.b,
-            i_abc.c,
-            o.i_dq.d,
-            o.i_dq.q,
-            o.theta_elec,
-            est.speed_mech,
-            est.theta_elec,
-            duties.map_or(s_now.a() as u8 as f64, |d| d.0[0]),
-            duties.map_or(s_now.b() as u8 as f64, |d| d.0[1]),
-            duties.map_or(s_now.c() as u8 as f64, |d| d.0[2]),
-            v.alpha,
-            v.beta,
-            duties.map_or(s_now.dc_current(i_abc), |d| d.average_dc_current(i_abc)),
-        ];
-        self.trace.record(k * (self.ts * 1e9 + 0.5) as u64, &row);
+        let row = Test1Row {
+            t_s: t,
+            speed_mech_rad_s: o.speed_mech,
+            speed_ref_rad_s: speed_ref,
+            speed_filtered_rad_s: out.smc.speed_filtered,
+            torque_nm: o.torque,
+            torque_ref_nm: out.torque_ref,
+            torque_est_nm: out.estimate.torque,
+            load_torque_nm: load,
+            flux_wb: o.psi_ab.norm(),
+            flux_ref_wb: out.flux_ref,
+            flux_est_wb: out.estimate.magnitude,
+            psi_alpha_wb: o.psi_ab.alpha,
+            psi_beta_wb: o.psi_ab.beta,
+            psi_alpha_est_wb: out.estimate.psi.alpha,
+            psi_beta_est_wb: out.estimate.psi.beta,
+            i_alpha_a: o.i_ab.alpha,
+            i_beta_a: o.i_ab.beta,
+            i_a_a: i_abc.a,
+            i_b_a: i_abc.b,
+            i_c_a: i_abc.c,
+            i_d_a: o.i_dq.d,
+            i_q_a: o.i_dq.q,
+            theta_elec_rad: o.theta_elec,
+            speed_est_rad_s: est.speed_mech,
+            theta_elec_est_rad: est.theta_elec,
+            s_a: duties.map_or(s_now.a() as u8 as f64, |d| d.0[0]),
+            s_b: duties.map_or(s_now.b() as u8 as f64, |d| d.0[1]),
+            s_c: duties.map_or(s_now.c() as u8 as f64, |d| d.0[2]),
+            v_alpha_v: v.alpha,
+            v_beta_v: v.beta,
+            i_dc_a: duties.map_or(s_now.dc_current(i_abc), |d| d.average_dc_current(i_abc)),
+        };
+        let mut cols = [0.0; Test1Row::LEN];
+        row.write(&mut cols);
+        self.trace.record(k * (self.ts * 1e9 + 0.5) as u64, &cols);
         // Leg changes at this control instant count in the window that contains it; a PWM leg with
         // 0 < d < 1 changes twice per period.
         let changes = match duties {

@@ -226,6 +226,7 @@ pub const fn concat_signals<const N: usize>(parts: &[&[Signal]]) -> [Signal; N] 
 ///   `[Signal; LEN]` whose column names are the field names.
 /// * `struct Name in ["topic/1", "topic/2", …] { … }`: an instanced topic (`/topic/1`, …);
 ///   `Name::SIGNALS` is one `[Signal; LEN]` per instance, column names `topic/1.field`.
+/// * `struct Name { field: "unit" on "/topic", … }`: single-instance topics named per field.
 ///
 /// Either form implements [`TraceRow`] (`write` in declaration order).
 #[macro_export]
@@ -262,6 +263,16 @@ macro_rules! trace_row {
     };
     ($(#[$m:meta])* $vis:vis struct $name:ident on $topic:literal {
         $( $(#[$fm:meta])* $f:ident : $unit:literal ),+ $(,)?
+    }) => {
+        $crate::trace_row!(@struct $(#[$m])* $vis $name { $( $(#[$fm])* $f : $unit ),+ });
+        impl $name {
+            /// The signals, in declaration order.
+            pub const SIGNALS: [$crate::trace::Signal; <$name as $crate::trace::TraceRow>::LEN] =
+                [$( $crate::trace::sig(stringify!($f), $unit, $topic) ),+];
+        }
+    };
+    ($(#[$m:meta])* $vis:vis struct $name:ident {
+        $( $(#[$fm:meta])* $f:ident : $unit:literal on $topic:literal ),+ $(,)?
     }) => {
         $crate::trace_row!(@struct $(#[$m])* $vis $name { $( $(#[$fm])* $f : $unit ),+ });
         impl $name {

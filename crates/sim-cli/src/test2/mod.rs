@@ -7,7 +7,7 @@
 //! side.
 //!
 //! Coupling (vehicle §2.1, §7, Decisions 6–8): the coupled state is the four machines' electrical
-//! states (ψ_d, ψ_q, θ_m) plus the vehicle [`State`] (whose wheel speed Ω_i is the **only**
+//! states (ψ_d, ψ_q, θ_m) plus the vehicle [`vehicle::State`] (whose wheel speed Ω_i is the **only**
 //! mechanical speed), plus per machine the electrical input energy ∫(3/2)v·i dt and the copper loss
 //! ∫(3/2)R_s|i|² dt. One control step T_s = 20 µs holds the switch states, the steering angle and the
 //! references; N_sub = 4 classical RK4 sub-steps advance the whole coupled state, and every force
@@ -19,9 +19,10 @@
 //! E_dc = Σ∫(3/2)v·i_i dt (= ∫V_dc i_dc dt, motor spec §2.1) = E_cu + ΔW_mag + E_drive with
 //! W_mag = (3/2)(½L_d i_d² + ½L_q i_q²) per machine, and E_drive = ΔE_kin + E_diss (vehicle).
 //!
-//! Rooms: [`config`](self::Test2Config) (configuration and validation), `coupled` (the coupled ODE
-//! and its RK4 step), `signals` (trace schema and row building), `metrics` (metrics and their
-//! accumulators), `sim` ([`Test2Sim`] and its recorder).
+//! Rooms: `config` ([`Test2Config`] and its validation), `coupled` (the coupled ODE
+//! [`coupled_rhs`] and its RK4 step), `signals` (the trace schema [`SIGNALS`] and the row builder
+//! [`Test2Row`]), `metrics` ([`Test2Metrics`] and their accumulators), `sim` ([`Test2Sim`]: the
+//! control step and its recorder).
 
 mod config;
 mod coupled;
