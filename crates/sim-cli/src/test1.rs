@@ -8,47 +8,52 @@ use crate::config::{ControllerKind, SpeedSource, Test1Config};
 use crate::error::{EngineError, Result};
 use crate::metrics::{ObserverAcc, ObserverMetrics, SpeedMetrics, SpeedTracker, WindowAcc, WindowMetrics};
 use crate::noise::Gaussian;
-use crate::trace::{Signal, Trace, sig};
+use crate::trace::{Signal, Trace, TraceRow};
 use dtc::dtnc::{NeuralSelector, Selector};
 use dtc::{ControllerModel, DriveController, DriveInputs, DriveOutput, DriveSettings, HysteresisTable};
 use observer::Mras;
-use pmsm::{AlphaBeta, Machine, MachineState, SwitchState, rk4_step};
+use pmsm::{AlphaBeta, Machine, MachineState, PwmDuties, SwitchState, rk4_step};
 use serde::Serialize;
 
-/// Signals of the Test 1 trace (sampled at control instants, before the step's integration).
-pub const SIGNALS: &[Signal] = &[
-    sig("t_s", "s", "/motor"),
-    sig("speed_mech_rad_s", "rad/s", "/motor"),
-    sig("speed_ref_rad_s", "rad/s", "/control"),
-    sig("speed_filtered_rad_s", "rad/s", "/control"),
-    sig("torque_nm", "N*m", "/motor"),
-    sig("torque_ref_nm", "N*m", "/control"),
-    sig("torque_est_nm", "N*m", "/control"),
-    sig("load_torque_nm", "N*m", "/motor"),
-    sig("flux_wb", "Wb", "/motor"),
-    sig("flux_ref_wb", "Wb", "/control"),
-    sig("flux_est_wb", "Wb", "/control"),
-    sig("psi_alpha_wb", "Wb", "/motor"),
-    sig("psi_beta_wb", "Wb", "/motor"),
-    sig("psi_alpha_est_wb", "Wb", "/control"),
-    sig("psi_beta_est_wb", "Wb", "/control"),
-    sig("i_alpha_a", "A", "/motor"),
-    sig("i_beta_a", "A", "/motor"),
-    sig("i_a_a", "A", "/motor"),
-    sig("i_b_a", "A", "/motor"),
-    sig("i_c_a", "A", "/motor"),
-    sig("i_d_a", "A", "/motor"),
-    sig("i_q_a", "A", "/motor"),
-    sig("theta_elec_rad", "rad", "/motor"),
-    sig("speed_est_rad_s", "rad/s", "/observer"),
-    sig("theta_elec_est_rad", "rad", "/observer"),
-    sig("s_a", "1", "/inverter"),
-    sig("s_b", "1", "/inverter"),
-    sig("s_c", "1", "/inverter"),
-    sig("v_alpha_v", "V", "/inverter"),
-    sig("v_beta_v", "V", "/inverter"),
-    sig("i_dc_a", "A", "/inverter"),
-];
+crate::trace_row! {
+    /// One Test 1 trace row (sampled at control instants, before the step's integration).
+    pub struct Test1Row {
+        t_s: "s" on "/motor",
+        speed_mech_rad_s: "rad/s" on "/motor",
+        speed_ref_rad_s: "rad/s" on "/control",
+        speed_filtered_rad_s: "rad/s" on "/control",
+        torque_nm: "N*m" on "/motor",
+        torque_ref_nm: "N*m" on "/control",
+        torque_est_nm: "N*m" on "/control",
+        load_torque_nm: "N*m" on "/motor",
+        flux_wb: "Wb" on "/motor",
+        flux_ref_wb: "Wb" on "/control",
+        flux_est_wb: "Wb" on "/control",
+        psi_alpha_wb: "Wb" on "/motor",
+        psi_beta_wb: "Wb" on "/motor",
+        psi_alpha_est_wb: "Wb" on "/control",
+        psi_beta_est_wb: "Wb" on "/control",
+        i_alpha_a: "A" on "/motor",
+        i_beta_a: "A" on "/motor",
+        i_a_a: "A" on "/motor",
+        i_b_a: "A" on "/motor",
+        i_c_a: "A" on "/motor",
+        i_d_a: "A" on "/motor",
+        i_q_a: "A" on "/motor",
+        theta_elec_rad: "rad" on "/motor",
+        speed_est_rad_s: "rad/s" on "/observer",
+        theta_elec_est_rad: "rad" on "/observer",
+        s_a: "1" on "/inverter",
+        s_b: "1" on "/inverter",
+        s_c: "1" on "/inverter",
+        v_alpha_v: "V" on "/inverter",
+        v_beta_v: "V" on "/inverter",
+        i_dc_a: "A" on "/inverter",
+    }
+}
+
+/// Signals of the Test 1 trace, in the column order of [`Test1Row`].
+pub const SIGNALS: &[Signal] = &Test1Row::SIGNALS;
 
 /// Test 1 metrics (`metrics.json`).
 #[derive(Clone, Debug, Serialize)]
@@ -312,57 +317,56 @@ impl Test1Sim {
         };
         let v_dc = self.cfg.inverter.v_dc_v;
         let duties = match self.cfg.control.controller {
-            ControllerKind::AnnPwm => self.ctrl.selector().duties(),
+            ControllerKind::AnnPwm => self.ctrl.selector().duties().map(PwmDuties),
             _ => None,
         };
         // Voltage over the period: the switch state's, or the period average of the PWM legs.
         let v = match duties {
-            Some(d) => AlphaBeta::new(
-                v_dc / 3.0 * (2.0 * d[0] - d[1] - d[2]),
-                v_dc * (1.0 / 1.732_050_807_568_877_2) * (d[1] - d[2]),
-            ),
+            Some(d) => d.average_voltage(v_dc),
             None => s_now.voltage(v_dc),
         };
         let load = self.load_at(k);
         let i_abc = o.i_ab.to_abc();
-        let row = [
-            t,
-            o.speed_mech,
-            speed_ref,
-            out.smc.speed_filtered,
-            o.torque,
-            out.torque_ref,
-            out.estimate.torque,
-            load,
-            o.psi_ab.norm(),
-            out.flux_ref,
-            out.estimate.magnitude,
-            o.psi_ab.alpha,
-            o.psi_ab.beta,
-            out.estimate.psi.alpha,
-            out.estimate.psi.beta,
-            o.i_ab.alpha,
-            o.i_ab.beta,
-            i_abc.a,
-            i_abc.b,
-            i_abc.c,
-            o.i_dq.d,
-            o.i_dq.q,
-            o.theta_elec,
-            est.speed_mech,
-            est.theta_elec,
-            duties.map_or(s_now.a() as u8 as f64, |d| d[0]),
-            duties.map_or(s_now.b() as u8 as f64, |d| d[1]),
-            duties.map_or(s_now.c() as u8 as f64, |d| d[2]),
-            v.alpha,
-            v.beta,
-            duties.map_or(s_now.dc_current(i_abc), |d| d[0] * i_abc.a + d[1] * i_abc.b + d[2] * i_abc.c),
-        ];
-        self.trace.record(k * (self.ts * 1e9 + 0.5) as u64, &row);
+        let row = Test1Row {
+            t_s: t,
+            speed_mech_rad_s: o.speed_mech,
+            speed_ref_rad_s: speed_ref,
+            speed_filtered_rad_s: out.smc.speed_filtered,
+            torque_nm: o.torque,
+            torque_ref_nm: out.torque_ref,
+            torque_est_nm: out.estimate.torque,
+            load_torque_nm: load,
+            flux_wb: o.psi_ab.norm(),
+            flux_ref_wb: out.flux_ref,
+            flux_est_wb: out.estimate.magnitude,
+            psi_alpha_wb: o.psi_ab.alpha,
+            psi_beta_wb: o.psi_ab.beta,
+            psi_alpha_est_wb: out.estimate.psi.alpha,
+            psi_beta_est_wb: out.estimate.psi.beta,
+            i_alpha_a: o.i_ab.alpha,
+            i_beta_a: o.i_ab.beta,
+            i_a_a: i_abc.a,
+            i_b_a: i_abc.b,
+            i_c_a: i_abc.c,
+            i_d_a: o.i_dq.d,
+            i_q_a: o.i_dq.q,
+            theta_elec_rad: o.theta_elec,
+            speed_est_rad_s: est.speed_mech,
+            theta_elec_est_rad: est.theta_elec,
+            s_a: duties.map_or(s_now.a() as u8 as f64, |d| d.0[0]),
+            s_b: duties.map_or(s_now.b() as u8 as f64, |d| d.0[1]),
+            s_c: duties.map_or(s_now.c() as u8 as f64, |d| d.0[2]),
+            v_alpha_v: v.alpha,
+            v_beta_v: v.beta,
+            i_dc_a: duties.map_or(s_now.dc_current(i_abc), |d| d.average_dc_current(i_abc)),
+        };
+        let mut cols = [0.0; Test1Row::LEN];
+        row.write(&mut cols);
+        self.trace.record(k * (self.ts * 1e9 + 0.5) as u64, &cols);
         // Leg changes at this control instant count in the window that contains it; a PWM leg with
         // 0 < d < 1 changes twice per period.
         let changes = match duties {
-            Some(d) => d.iter().filter(|&&x| x > 0.0 && x < 1.0).count() as u64 * 2,
+            Some(d) => d.leg_changes() as u64,
             None => self.s_prev.leg_changes(s_now) as u64,
         };
         for w in [&mut self.pre, &mut self.post] {
@@ -457,42 +461,23 @@ impl Test1Sim {
     }
 }
 
-/// One plant sub-step [τ₀, τ₀ + h] of a period with centre-aligned PWM legs (leg x high for
-/// τ ∈ [T_s(1 − d_x)/2, T_s(1 + d_x)/2)): RK4 is split at every switching instant inside the
-/// sub-step, so piecewise-constant voltage segments are integrated exactly (spec §7.4(3)).
+/// One plant sub-step [τ₀, τ₀ + h] of a period with centre-aligned PWM legs: RK4 over each
+/// constant-switch-state segment of [`PwmDuties::segments`] (spec motor-control §7.4(3)).
 #[allow(clippy::too_many_arguments)]
 fn pwm_substep(
     m: &Machine,
     x: &MachineState,
-    d: [f64; 3],
+    d: PwmDuties,
     v_dc: f64,
     tau0: f64,
     h: f64,
     ts: f64,
     load: f64,
 ) -> MachineState {
-    let tau1 = tau0 + h;
-    let mut cuts = [tau1; 8];
-    let mut n = 0;
-    for dx in d {
-        for e in [0.5 * ts * (1.0 - dx), 0.5 * ts * (1.0 + dx)] {
-            if e > tau0 && e < tau1 {
-                cuts[n] = e;
-                n += 1;
-            }
-        }
-    }
-    cuts[..n].sort_by(|a, b| a.total_cmp(b));
     let mut x = *x;
-    let mut a = tau0;
-    for &b in cuts[..n].iter().chain(core::iter::once(&tau1)) {
-        if b > a {
-            let mid = 0.5 * (a + b);
-            let on = |dx: f64| mid >= 0.5 * ts * (1.0 - dx) && mid < 0.5 * ts * (1.0 + dx);
-            let v = SwitchState::from_legs(on(d[0]), on(d[1]), on(d[2])).voltage(v_dc);
-            x = rk4_step(&x, a, b - a, |_, s| m.derivative(s, v, load));
-        }
-        a = b;
+    for seg in d.segments(ts, tau0, h) {
+        let v = seg.state.voltage(v_dc);
+        x = rk4_step(&x, seg.start, seg.len, |_, s| m.derivative(s, v, load));
     }
     x
 }
@@ -560,7 +545,7 @@ mod tests {
             rk4_step(&x, 0.0, dt, |_, y| m.derivative(y, s.voltage(vdc), 3.0))
         };
         // d_a = 0.3: leg a high on [0.35 T_s, 0.65 T_s) = [7 µs, 13 µs): cuts inside sub-steps 1 and 2.
-        let d = [0.3, 0.0, 0.0];
+        let d = PwmDuties([0.3, 0.0, 0.0]);
         let mut x = x0;
         for j in 0..4 {
             x = pwm_substep(&m, &x, d, vdc, j as f64 * h, h, ts, 3.0);
@@ -580,7 +565,7 @@ mod tests {
         let mut x = x0;
         let mut z = x0;
         for j in 0..4 {
-            x = pwm_substep(&m, &x, [1.0, 1.0, 0.0], vdc, j as f64 * h, h, ts, 3.0);
+            x = pwm_substep(&m, &x, PwmDuties([1.0, 1.0, 0.0]), vdc, j as f64 * h, h, ts, 3.0);
             z = step(z, SwitchState::V2, h);
         }
         assert_eq!(x, z);
