@@ -3,8 +3,8 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use dtc::{
-    ControllerModel, DriveController, DriveInputs, DriveSettings, FluxEstimatorKind, HysteresisTable,
-    SmcParams, ZeroVectorMode,
+    DriveController, DriveInputs, DriveSettings, FluxEstimatorKind, HysteresisTable, SmcParams,
+    ZeroVectorMode,
 };
 use evtraction::Stepper;
 use pmsm::{AlphaBeta, Machine, MechParams, MotorParams, SwitchState, rk4_step};
@@ -20,16 +20,9 @@ fn config() -> Criterion {
 
 fn dtc_step(c: &mut Criterion) {
     let m = MotorParams::default();
-    let settings = DriveSettings {
-        model: ControllerModel::<f64>::from_motor(&m),
-        i_max: m.i_max_a,
-        ts: 20e-6,
-        speed_divider: 5, // as in Test 1: the speed loop and MTPA run every 5th step
-        flux_estimator: FluxEstimatorKind::Pure,
-        smc: SmcParams::default(),
-        flux_cap_v_dc: None,
-        theta_elec0: 0.0,
-    };
+    // Speed loop and MTPA every 5th step, as in Test 1.
+    let settings =
+        DriveSettings::<f64>::from_motor(&m, 20e-6, 5, FluxEstimatorKind::Pure, SmcParams::default());
     let mut ctrl =
         DriveController::new(&settings, HysteresisTable::new(0.002, 0.5, ZeroVectorMode::MinSwitching));
     // Inputs precomputed (a rotating current, cycling voltages) so the loop times the controller only.
@@ -134,7 +127,7 @@ fn controller_parts(c: &mut Criterion) {
         })
     });
     // MTPA: T* → ψ* (8 Newton iterations).
-    let mtpa = dtc::Mtpa::<f64>::new(ControllerModel::from_motor(&m), m.i_max_a);
+    let mtpa = dtc::Mtpa::<f64>::new(pmsm::MotorModel::from_motor(&m), m.i_max_a);
     c.bench_function("mtpa_flux_ref_f64", |b| {
         b.iter(|| {
             k = k.wrapping_add(1);
@@ -170,11 +163,11 @@ fn whole_test1(c: &mut Criterion) {
     // One shared-inverter controller (two MRAS, two flux estimators, master selection, the master's
     // SMC + MTPA + DTC), taken from Test 2 after the launch, fed a rotating current pair.
     let mut pair = sim.drive(0).expect("Test 2 has two drives").clone();
-    let pair_inputs: Vec<evtraction::mmsi::MmsiInputs> = (0..1000)
+    let pair_inputs: Vec<dtc::pair::PairInputs<f64>> = (0..1000)
         .map(|k| {
             let th = 3.0 * 6.8 * 20e-6 * k as f64;
             let i = |a: f64| AlphaBeta::new(18.0 * pmsm::Real::cos(a), 18.0 * pmsm::Real::sin(a));
-            evtraction::mmsi::MmsiInputs {
+            dtc::pair::PairInputs {
                 i_ab: [i(th + 1.9), i(th + 1.9 + 0.002)],
                 theta_elec: [th, th + 0.002],
                 speed_mech: [6.8, 6.8],

@@ -1,8 +1,9 @@
 //! Test 1 (encoder, conventional DTC) against the physics of spec motor-control §8.
 
-use dtc::{ControllerModel, Mtpa};
+use dtc::Mtpa;
 use evtraction::config::{ControllerKind, SpeedSource, Test1Config};
 use evtraction::test1;
+use pmsm::MotorModel;
 
 /// Conventional DTC with the encoder (the default is the paper's DTNC + MRAS).
 fn dtc_encoder() -> Test1Config {
@@ -22,7 +23,7 @@ fn check_window(w: &evtraction::metrics::WindowMetrics, load: f64, cfg: &Test1Co
         "torque {} vs {expect_t}",
         w.torque_mean_nm
     );
-    let mtpa = Mtpa::<f64>::new(ControllerModel::from_motor(&cfg.motor), cfg.motor.i_max_a);
+    let mtpa = Mtpa::<f64>::new(MotorModel::from_motor(&cfg.motor), cfg.motor.i_max_a);
     let psi_ref = mtpa.flux_ref(expect_t);
     assert!((w.flux_mean_wb - psi_ref).abs() <= 0.02 * psi_ref, "flux {} vs {psi_ref}", w.flux_mean_wb);
     let v = serde_json::to_value(w).unwrap();

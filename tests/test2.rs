@@ -1,8 +1,8 @@
 //! Test 2 (spec vehicle §6.2, §6.5; motor-control §2.3): the four-motor vehicle on two shared
 //! inverters, and the master–slave rule on a two-machine bench.
 
+use dtc::pair::{MasterRule, PairDrive, PairInputs, PairSettings, PairSpeedSource};
 use evtraction::config::ObserverConfig;
-use evtraction::mmsi::{self, MasterRule, MmsiDrive, MmsiInputs, MmsiSettings, PairSpeedSource};
 use evtraction::test2::{self, Test2Config, Test2Metrics, Variant};
 use pmsm::{AlphaBeta, Machine, MachineState, MechParams, MotorParams, rk4_step};
 use std::sync::OnceLock;
@@ -102,8 +102,8 @@ fn pair_bench(loads: [f64; 2], initial_master: usize, source: PairSpeedSource) -
     let m = Machine::new(motor, mech).unwrap();
     let ts = 20e-6;
     let smc = dtc::SmcParams { inertia_kgm2: 1.0, friction_nms: 0.01, ..dtc::SmcParams::default() };
-    let set = MmsiSettings {
-        drive: mmsi::drive_settings(&motor, ts, 5, dtc::FluxEstimatorKind::Pure, smc, None),
+    let set = PairSettings {
+        drive: dtc::DriveSettings::from_motor(&motor, ts, 5, dtc::FluxEstimatorKind::Pure, smc),
         flux_band_wb: 0.002,
         torque_band_nm: 0.5,
         zero_vector: dtc::ZeroVectorMode::MinSwitching,
@@ -118,13 +118,13 @@ fn pair_bench(loads: [f64; 2], initial_master: usize, source: PairSpeedSource) -
         v_dc_v: 400.0,
         delay_one_sample: false,
     };
-    let mut drive = MmsiDrive::new(set).unwrap();
+    let mut drive = PairDrive::new(set).unwrap();
     let mut x = [m.initial_state(0.0, 0.0); 2];
     let h = ts / 4.0;
     for k in 0..25_000u64 {
         let o: [pmsm::MachineOutputs; 2] = [m.outputs(&x[0]), m.outputs(&x[1])];
         let w_ref = (k as f64 * ts * 400.0).min(40.0);
-        let inp = MmsiInputs {
+        let inp = PairInputs {
             i_ab: [o[0].i_ab, o[1].i_ab],
             theta_elec: [o[0].theta_elec, o[1].theta_elec],
             speed_mech: [o[0].speed_mech, o[1].speed_mech],

@@ -1,7 +1,7 @@
 //! One DTC drive controller: estimator → (speed loop) → MTPA → switching selector
 //! (spec motor-control §3.7 order of operations).
 
-use crate::flux_estimator::{ControllerModel, FluxEstimate, FluxEstimator, FluxEstimatorKind};
+use crate::flux_estimator::{FluxEstimate, FluxEstimator, FluxEstimatorKind};
 use crate::hysteresis::{FluxComparator, TorqueComparator};
 use crate::mtpa::Mtpa;
 use crate::sector::sector;
@@ -10,6 +10,7 @@ use crate::switching_table::{self, ZeroVectorMode};
 use pmsm::frames::AlphaBeta;
 use pmsm::inverter::SwitchState;
 use pmsm::math::Real;
+use pmsm::{MotorModel, MotorParams};
 
 /// Chooses the next switch state from the torque and flux errors and the flux angle.
 /// Implemented by the hysteresis + table of spec §3.3–3.5 and by the neural selector (§7).
@@ -49,7 +50,7 @@ impl<T: Real> SwitchSelector<T> for HysteresisTable<T> {
 #[derive(Clone, Copy, Debug)]
 pub struct DriveSettings<T> {
     /// Controller's machine model.
-    pub model: ControllerModel<T>,
+    pub model: MotorModel<T>,
     /// Current limit for T_max [A].
     pub i_max: T,
     /// Control period T_s [s].
@@ -64,6 +65,32 @@ pub struct DriveSettings<T> {
     pub flux_cap_v_dc: Option<T>,
     /// Initial electrical angle θ_e0 [rad] (known).
     pub theta_elec0: T,
+}
+
+impl<T: Real> DriveSettings<T> {
+    /// The settings of a drive that believes `motor` (spec motor-control §3, §4, §6): controller
+    /// model R̂_s, L̂_d, L̂_q, Φ̂_f, p and the current limit I_max [A] from `motor` (each rounded to
+    /// `T`), control period T_s = `ts` [s], speed loop every `speed_divider` periods (N_ω), the
+    /// estimator variant and the SMC tuning; no voltage cap on ψ* and θ_e0 = 0. Set
+    /// [`Self::flux_cap_v_dc`] and [`Self::theta_elec0`] afterwards where they differ.
+    pub fn from_motor(
+        motor: &MotorParams,
+        ts: f64,
+        speed_divider: u32,
+        flux_estimator: FluxEstimatorKind,
+        smc: SmcParams,
+    ) -> Self {
+        Self {
+            model: MotorModel::from_motor(motor),
+            i_max: T::from_f64(motor.i_max_a),
+            ts,
+            speed_divider,
+            flux_estimator,
+            smc,
+            flux_cap_v_dc: None,
+            theta_elec0: T::ZERO,
+        }
+    }
 }
 
 /// Inputs sampled at control instant k.
@@ -154,6 +181,15 @@ impl<T: Real, S: SwitchSelector<T>> DriveController<T, S> {
     /// Flux estimator.
     pub fn estimator(&self) -> &FluxEstimator<T> {
         &self.estimator
+    }
+
+    /// Flying start of the speed loop (spec §6.2, vehicle §6.3): [`SlidingModeController::preset`]
+    /// to filtered speed `speed_mech` [rad/s] and torque reference `torque_ref` [N·m]; returns the
+    /// resulting T* [N·m]. Call before the first [`Self::update`]; estimator and selector are not
+    /// touched.
+    pub fn preset_speed_loop(&mut self, speed_mech: T, torque_ref: T) -> T {
+        self.last_smc = self.smc.preset(speed_mech, torque_ref);
+        self.last_smc.torque_ref
     }
 
     /// Steps 2, 4, 5, 6 of spec §3.7 (the observer, step 3, is run by the caller and its angle and

@@ -1,5 +1,6 @@
 //! Stator-flux and torque estimator (spec motor-control §3.1–§3.2).
 
+use pmsm::MotorModel;
 use pmsm::frames::{AlphaBeta, Dq};
 use pmsm::math::Real;
 #[cfg(feature = "std")]
@@ -22,34 +23,6 @@ pub enum FluxEstimatorKind {
     },
 }
 
-/// The controller's (possibly wrong) machine model, in the controller's scalar type.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ControllerModel<T> {
-    /// R̂_s [Ω].
-    pub rs: T,
-    /// L̂_d [H].
-    pub ld: T,
-    /// L̂_q [H].
-    pub lq: T,
-    /// Φ̂_f [Wb].
-    pub flux_pm: T,
-    /// Pole pairs p.
-    pub pole_pairs: T,
-}
-
-impl<T: Real> ControllerModel<T> {
-    /// From motor parameters (the controller believes these).
-    pub fn from_motor(m: &pmsm::MotorParams) -> Self {
-        Self {
-            rs: T::from_f64(m.rs_ohm),
-            ld: T::from_f64(m.ld_h),
-            lq: T::from_f64(m.lq_h),
-            flux_pm: T::from_f64(m.flux_pm_wb),
-            pole_pairs: T::from_f64(m.p()),
-        }
-    }
-}
-
 /// Output of one estimator update.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct FluxEstimate<T> {
@@ -67,7 +40,7 @@ pub struct FluxEstimate<T> {
 #[derive(Clone, Copy, Debug)]
 pub struct FluxEstimator<T> {
     kind: FluxEstimatorKind,
-    model: ControllerModel<T>,
+    model: MotorModel<T>,
     ts: T,
     wc_ts: T,
     torque_k: T,
@@ -77,7 +50,7 @@ pub struct FluxEstimator<T> {
 
 impl<T: Real> FluxEstimator<T> {
     /// New estimator with ψ̂(0) = Φ̂_f [cos θ_e0, sin θ_e0] and zero current (spec §3.1).
-    pub fn new(kind: FluxEstimatorKind, model: ControllerModel<T>, ts: T, theta_elec0: T) -> Self {
+    pub fn new(kind: FluxEstimatorKind, model: MotorModel<T>, ts: T, theta_elec0: T) -> Self {
         let (s, c) = theta_elec0.sin_cos();
         let wc = match kind {
             FluxEstimatorKind::Pure => T::ZERO,
@@ -89,7 +62,7 @@ impl<T: Real> FluxEstimator<T> {
             ts,
             wc_ts: wc * ts,
             torque_k: T::from_f64(1.5) * model.pole_pairs,
-            psi: AlphaBeta::new(model.flux_pm * c, model.flux_pm * s),
+            psi: AlphaBeta::new(model.flux_pm_wb * c, model.flux_pm_wb * s),
             i_prev: AlphaBeta::ZERO,
         }
     }
@@ -107,12 +80,12 @@ impl<T: Real> FluxEstimator<T> {
     pub fn update(&mut self, i_ab: AlphaBeta<T>, v_prev: AlphaBeta<T>, theta_elec: T) -> FluxEstimate<T> {
         let m = &self.model;
         let i_mid = (i_ab + self.i_prev) * T::HALF;
-        let dv = v_prev - i_mid * m.rs;
+        let dv = v_prev - i_mid * m.rs_ohm;
         let mut psi = self.psi + dv * self.ts;
         if let FluxEstimatorKind::Hybrid { .. } = self.kind {
             let (s, c) = theta_elec.sin_cos();
             let i_dq = i_ab.to_dq(s, c);
-            let psi_cm = Dq::new(m.ld * i_dq.d + m.flux_pm, m.lq * i_dq.q).to_alpha_beta(s, c);
+            let psi_cm = Dq::new(m.ld_h * i_dq.d + m.flux_pm_wb, m.lq_h * i_dq.q).to_alpha_beta(s, c);
             psi = psi + (psi_cm - self.psi) * self.wc_ts;
         }
         self.psi = psi;
@@ -134,7 +107,7 @@ mod tests {
     fn pure_integrator_tracks_rotating_flux_exactly_at_zero_resistance() {
         // v = dψ/dt for ψ = Φ e^{jωt}; with the ZOH average voltage over each period the discrete
         // integrator is exact.
-        let m = ControllerModel { rs: 0.0, ld: 1e-3, lq: 1e-3, flux_pm: 0.15, pole_pairs: 3.0 };
+        let m = MotorModel { rs_ohm: 0.0, ld_h: 1e-3, lq_h: 1e-3, flux_pm_wb: 0.15, pole_pairs: 3.0 };
         let ts = 20e-6;
         let w = 1200.0;
         let mut est = FluxEstimator::new(FluxEstimatorKind::Pure, m, ts, 0.0);
@@ -152,7 +125,7 @@ mod tests {
 
     #[test]
     fn hybrid_converges_to_current_model_at_standstill() {
-        let m = ControllerModel { rs: 0.45, ld: 0.54e-3, lq: 1.05e-3, flux_pm: 0.148, pole_pairs: 3.0 };
+        let m = MotorModel { rs_ohm: 0.45, ld_h: 0.54e-3, lq_h: 1.05e-3, flux_pm_wb: 0.148, pole_pairs: 3.0 };
         let mut est = FluxEstimator::new(FluxEstimatorKind::Hybrid { corner_rad_s: 300.0 }, m, 20e-6, 0.0);
         // Start with a wrong flux: no voltage, no current. The current model says (Φ_f, 0).
         est.psi = AlphaBeta::new(0.1, 0.05);

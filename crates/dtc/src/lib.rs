@@ -8,7 +8,8 @@
 //! * [`switching_table`]: the Takahashi table with both zero-vector modes, §3.5;
 //! * [`mtpa`]: T* → MTPA currents → ψ*, base speed and end-of-MTPA, §4;
 //! * [`speed_controller`]: the sliding-mode speed loop with anti-windup and the reference profiles, §6;
-//! * [`controller`]: the composition in the order of §3.7.
+//! * [`controller`]: the composition in the order of §3.7;
+//! * [`pair`]: two machines on one inverter, master–slave DTC with an MRAS per machine, §2.3.
 //!
 //! Controllers cannot fail in `update`: they saturate.
 #![no_std]
@@ -22,6 +23,7 @@ pub mod dtnc;
 pub mod flux_estimator;
 pub mod hysteresis;
 pub mod mtpa;
+pub mod pair;
 pub mod sector;
 pub mod speed_controller;
 pub mod switching_table;
@@ -29,7 +31,7 @@ pub mod switching_table;
 pub use controller::{
     DriveController, DriveInputs, DriveOutput, DriveSettings, HysteresisTable, SwitchSelector,
 };
-pub use flux_estimator::{ControllerModel, FluxEstimate, FluxEstimator, FluxEstimatorKind};
+pub use flux_estimator::{FluxEstimate, FluxEstimator, FluxEstimatorKind};
 pub use mtpa::Mtpa;
 pub use speed_controller::{SlidingModeController, SmcParams, SpeedProfile};
 pub use switching_table::ZeroVectorMode;

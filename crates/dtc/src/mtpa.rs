@@ -2,14 +2,14 @@
 //!
 //! All forms are the numerically stable rewrites of spec §4.5 (no cancellation in f32).
 
-use crate::flux_estimator::ControllerModel;
+use pmsm::MotorModel;
 use pmsm::frames::Dq;
 use pmsm::math::Real;
 
 /// MTPA solver for one machine model.
 #[derive(Clone, Copy, Debug)]
 pub struct Mtpa<T> {
-    model: ControllerModel<T>,
+    model: MotorModel<T>,
     /// ΔL = L_q − L_d [H].
     dl: T,
     /// b = Φ_f/(2ΔL) [A] (∞ for ΔL ≤ 0: the locus degenerates to i_d = 0).
@@ -23,10 +23,10 @@ pub struct Mtpa<T> {
 
 impl<T: Real> Mtpa<T> {
     /// Builds the solver; T_max is the MTPA torque at `i_max` [A] (spec §4.3, §6.2).
-    pub fn new(model: ControllerModel<T>, i_max: T) -> Self {
-        let dl = model.lq - model.ld;
+    pub fn new(model: MotorModel<T>, i_max: T) -> Self {
+        let dl = model.lq_h - model.ld_h;
         let salient = dl > T::ZERO;
-        let b = if salient { model.flux_pm / (T::from_f64(2.0) * dl) } else { T::ZERO };
+        let b = if salient { model.flux_pm_wb / (T::from_f64(2.0) * dl) } else { T::ZERO };
         let mut s = Self { model, dl, b, salient, k: T::from_f64(1.5) * model.pole_pairs, t_max: T::ZERO };
         s.t_max = s.torque(s.currents_from_magnitude(i_max));
         s
@@ -38,7 +38,7 @@ impl<T: Real> Mtpa<T> {
     }
 
     /// The machine model used.
-    pub fn model(&self) -> &ControllerModel<T> {
+    pub fn model(&self) -> &MotorModel<T> {
         &self.model
     }
 
@@ -67,13 +67,13 @@ impl<T: Real> Mtpa<T> {
     /// T_e = (3/2) p i_q (Φ_f − ΔL i_d) [N·m] (Eq. 2).
     #[inline]
     pub fn torque(&self, i: Dq<T>) -> T {
-        self.k * i.q * (self.model.flux_pm - self.dl * i.d)
+        self.k * i.q * (self.model.flux_pm_wb - self.dl * i.d)
     }
 
     /// Stator flux magnitude ψ = √((Φ_f + L_d i_d)² + (L_q i_q)²) [Wb] (Eq. 9).
     #[inline]
     pub fn flux(&self, i: Dq<T>) -> T {
-        (self.model.flux_pm + self.model.ld * i.d).hypot2(self.model.lq * i.q)
+        (self.model.flux_pm_wb + self.model.ld_h * i.d).hypot2(self.model.lq_h * i.q)
     }
 
     /// T* → MTPA currents (spec §4.2): |T*| clamped to T_max, Newton on |i_q| with a fixed
@@ -81,7 +81,7 @@ impl<T: Real> Mtpa<T> {
     #[inline]
     pub fn currents(&self, t_ref: T) -> Dq<T> {
         let t = t_ref.abs().min(self.t_max);
-        let phi = self.model.flux_pm;
+        let phi = self.model.flux_pm_wb;
         let mut iq = t / (self.k * phi);
         if self.salient {
             for _ in 0..8 {
@@ -105,7 +105,7 @@ impl<T: Real> Mtpa<T> {
 
 /// Base speed along MTPA, mechanical (Eq. 21, R_s neglected): Ω_b = V_sn/(p ψ(MTPA at I_max)) [rad/s].
 pub fn base_speed_mech(m: &pmsm::MotorParams) -> f64 {
-    let s = Mtpa::<f64>::new(ControllerModel::from_motor(m), m.i_max_a);
+    let s = Mtpa::<f64>::new(MotorModel::from_motor(m), m.i_max_a);
     let i = s.currents_from_magnitude(m.i_max_a);
     m.v_sn_v / (m.p() * s.flux(i))
 }
@@ -134,7 +134,7 @@ mod tests {
     use super::*;
 
     fn solver<T: Real>() -> Mtpa<T> {
-        Mtpa::new(ControllerModel::from_motor(&pmsm::MotorParams::table1_reproduce()), T::from_f64(94.0))
+        Mtpa::new(MotorModel::from_motor(&pmsm::MotorParams::table1_reproduce()), T::from_f64(94.0))
     }
 
     #[test]

@@ -78,6 +78,10 @@ pub struct SlidingModeController<T> {
     j: T,
     f: T,
     c: T,
+    /// k [1/s], ε [rad/s³] and φ [rad/s²], kept for [`Self::preset`].
+    k: T,
+    eps: T,
+    phi: T,
     j_eps: T,
     inv_phi: T,
     t_omega: T,
@@ -94,14 +98,18 @@ impl<T: Real> SlidingModeController<T> {
     pub fn new(p: &SmcParams, t_omega: f64, t_max: T) -> Self {
         let j = T::from_f64(p.inertia_kgm2);
         let (c, k) = (T::from_f64(p.c_per_s), T::from_f64(p.k_per_s));
+        let (eps, phi) = (T::from_f64(p.epsilon_rad_s3), T::from_f64(p.phi_rad_s2));
         Self {
             kp: j * (c + k),
             ki: j * k * c,
             j,
             f: T::from_f64(p.friction_nms),
             c,
-            j_eps: j * T::from_f64(p.epsilon_rad_s3),
-            inv_phi: T::ONE / T::from_f64(p.phi_rad_s2),
+            k,
+            eps,
+            phi,
+            j_eps: j * eps,
+            inv_phi: T::ONE / phi,
             t_omega: T::from_f64(t_omega),
             alpha: T::from_f64(t_omega / p.filter_tau_s),
             t_max,
@@ -144,6 +152,39 @@ impl<T: Real> SlidingModeController<T> {
             speed_filtered: self.speed_f,
             accel_filtered: accel,
         }
+    }
+
+    /// Flying start (spec motor-control §6.2, vehicle §6.3): puts the loop, from any state, into
+    /// the steady state "Ω_f = Ω = `speed_mech` [rad/s], T* = `torque` [N·m] at zero error", i.e.
+    /// K_i I₁ + J ε I₂ + f Ω = T* with K_i = J k c. Returns the last output (its `torque_ref` is
+    /// the T* the next zero-error update gives, up to rounding).
+    ///
+    /// The state is the one the loop's own [`Self::update`] reaches from zero on a fixed synthetic
+    /// input sequence (no plant), so I₁ and I₂ obey the anti-windup rule and, for a given scalar
+    /// type, the result is exactly reproducible:
+    /// 1. one sample Ω_meas = Ω/α with Ω* = Ω, α = T_ω/τ, which puts the filter on
+    ///    Ω_f = α·Ω/α ≈ Ω; its acceleration sample drives s far negative, so I₂ = −T_ω;
+    /// 2. N samples with the constant error e = E/N (Ω* = Ω + e), which add T_ω e to I₁ and
+    ///    T_ω c e/φ to I₂ (inside the boundary layer), where
+    ///    E = (T − f Ω + J ε T_ω)/(J c T_ω (k + ε/φ)) is the total error they must integrate and
+    ///    N = max(1, ⌈|E|/e_max⌉) with e_max = min(φ/c, ½ max(T_max − |T|, 10⁻³)/(J (c + k))), so
+    ///    that s stays inside ±φ and T* stays below T_max on the way;
+    /// 3. two samples with zero error.
+    pub fn preset(&mut self, speed_mech: T, torque: T) -> SmcOutput<T> {
+        (self.speed_f, self.i1, self.i2) = (T::ZERO, T::ZERO, T::ZERO);
+        self.update(speed_mech, T::ZERO, speed_mech / self.alpha);
+        let need = torque - self.f * speed_mech + self.j_eps * self.t_omega;
+        let total = need / (self.j * self.c * self.t_omega * (self.k + self.eps / self.phi));
+        let margin = (self.t_max - torque.abs()).max(T::from_f64(1e-3));
+        let e_max = (self.phi / self.c).min(T::HALF * margin / self.kp);
+        // ⌈x⌉ = −⌊−x⌋ (exact).
+        let n = (-(-(total.abs() / e_max)).floor()).max(T::ONE).to_f64() as u64;
+        let e = total / T::from_f64(n as f64);
+        for _ in 0..n {
+            self.update(speed_mech + e, T::ZERO, speed_mech);
+        }
+        self.update(speed_mech, T::ZERO, speed_mech);
+        self.update(speed_mech, T::ZERO, speed_mech)
     }
 }
 
@@ -251,6 +292,20 @@ mod tests {
         }
         // Integrators did not grow while saturated beyond what keeps |T| ≈ T_max.
         assert!(c.unsat(400.0 - c.speed_f, c.speed_f, 0.0, c.i1, c.i2) < 1300.0);
+    }
+
+    #[test]
+    fn preset_gives_the_steady_state_torque() {
+        let p = SmcParams::default();
+        for (w, t) in [(120.0, 12.5), (-80.0, -3.0), (0.0, 0.0), (300.0, 64.0)] {
+            let mut c = SlidingModeController::<f64>::new(&p, 100e-6, 65.55);
+            c.update(5.0, 0.0, 1.0); // any prior state
+            let out = c.preset(w, t);
+            assert!((out.speed_filtered - w).abs() < 1e-9 && (out.torque_ref - t).abs() < 1e-6, "{out:?}");
+            // Zero error keeps T*: the integrators hold the torque.
+            let next = c.update(w, 0.0, w);
+            assert!((next.torque_ref - t).abs() < 1e-6, "{next:?}");
+        }
     }
 
     #[test]

@@ -1,9 +1,8 @@
 //! Integration tests of the dtc crate against the reference data.
 
 mod mtpa_reference {
-    use dtc::ControllerModel;
     use dtc::mtpa::{Mtpa, base_speed_mech, end_of_mtpa_speed_mech, voltage_limited_point};
-    use pmsm::MotorParams;
+    use pmsm::{MotorModel, MotorParams};
 
     /// (T*, i_d, i_q, ψ*) from `../shared/reference/mtpa_vectors.py` (`mtpa_from_torque`, 30 Newton
     /// iterations in numpy float64), printed with `repr`.
@@ -23,7 +22,7 @@ mod mtpa_reference {
 
     #[test]
     fn vectors_f64_to_1e_9() {
-        let s = Mtpa::<f64>::new(ControllerModel::from_motor(&MotorParams::table1_reproduce()), 94.0);
+        let s = Mtpa::<f64>::new(MotorModel::from_motor(&MotorParams::table1_reproduce()), 94.0);
         for (t, id, iq, psi) in VECTORS {
             let i = s.currents(t);
             assert!(rel(i.d, id) < 1e-9, "T={t}: id {} vs {id}", i.d);
@@ -34,7 +33,7 @@ mod mtpa_reference {
 
     #[test]
     fn vectors_f32_to_1e_5() {
-        let s = Mtpa::<f32>::new(ControllerModel::from_motor(&MotorParams::table1_reproduce()), 94.0);
+        let s = Mtpa::<f32>::new(MotorModel::from_motor(&MotorParams::table1_reproduce()), 94.0);
         for (t, id, iq, psi) in VECTORS {
             let i = s.currents(t as f32);
             assert!(rel(i.d as f64, id) < 1e-5, "T={t}: id {} vs {id}", i.d);
@@ -43,15 +42,14 @@ mod mtpa_reference {
         }
         // Small torque where the naive form cancels badly in f32 (spec §4.5).
         let i = s.currents(0.5);
-        let exact =
-            Mtpa::<f64>::new(ControllerModel::from_motor(&MotorParams::default()), 94.0).currents(0.5);
+        let exact = Mtpa::<f64>::new(MotorModel::from_motor(&MotorParams::default()), 94.0).currents(0.5);
         assert!(rel(i.d as f64, exact.d) < 1e-5, "{} vs {}", i.d, exact.d);
     }
 
     #[test]
     fn table1_reproduction() {
         let m = MotorParams::table1_reproduce();
-        let s = Mtpa::<f64>::new(ControllerModel::from_motor(&m), m.i_max_a);
+        let s = Mtpa::<f64>::new(MotorModel::from_motor(&m), m.i_max_a);
         // Reference values from mtpa_vectors.py: 65.55186404595129 N·m, 466.81196870583227 rad/s, 518.018 rad/s.
         assert!(rel(s.t_max(), 65.55) < 1e-4, "{}", s.t_max());
         assert!(rel(s.t_max(), 65.55186404595129) < 1e-12);
@@ -59,7 +57,7 @@ mod mtpa_reference {
         assert!(rel(base_speed_mech(&m), 466.81196870583227) < 1e-12);
         assert!(rel(end_of_mtpa_speed_mech(&m), 518.02) < 1e-4);
         let stated = MotorParams::table1_stated();
-        let s100 = Mtpa::<f64>::new(ControllerModel::from_motor(&stated), stated.i_max_a);
+        let s100 = Mtpa::<f64>::new(MotorModel::from_motor(&stated), stated.i_max_a);
         assert!(rel(s100.t_max(), 70.10774725581729) < 1e-12);
         assert!(rel(base_speed_mech(&stated), 460.9663471057916) < 1e-12);
         // Corrected Eq. 22: at Ω_b it returns i_d,max; at Ω_end it returns 0.

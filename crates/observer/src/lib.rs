@@ -11,4 +11,4 @@ pub mod params;
 
 pub use active_flux::active_flux_angle;
 pub use mras::{Mras, MrasEstimate};
-pub use params::{Discretisation, MrasLaw, MrasParams, ObserverModel, VoltageTiming, euler_speed_elec_bound};
+pub use params::{Discretisation, MrasLaw, MrasParams, VoltageTiming, euler_speed_elec_bound};

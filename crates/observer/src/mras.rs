@@ -481,7 +481,7 @@ fn zoh_step<T: Real>(k: &Coeffs<T>, ts: T, w: T, im: Dq<T>, vp: Dq<T>) -> Dq<T> 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::params::ObserverModel;
+    use pmsm::MotorModel;
 
     fn exact() -> MrasParams<f64> {
         MrasParams::default()
@@ -513,7 +513,7 @@ mod tests {
     #[test]
     fn laws_weight_the_error_products_as_spec_5_2() {
         // One step from the initial state with a q-current error only: ε = −w_q e_q î'_d.
-        let model = ObserverModel::<f64>::default();
+        let model = MotorModel::<f64>::default();
         let ratio = model.lq_h / model.ld_h;
         let step = |law| {
             let mut m = Mras::new(MrasParams { law, ..exact() }).unwrap();

@@ -1,66 +1,19 @@
-//! Observer configuration: the controller's machine model, gains and strategy enums
+//! Observer configuration: gains and strategy enums, on the controllers' [`MotorModel`]
 //! (spec motor-control §5.2–§5.4).
 
 use pmsm::error::{finite, in_range, non_negative, positive};
-use pmsm::{MotorParams, ParamError, Real};
+use pmsm::{MotorModel, MotorParams, ParamError, Real};
 use serde::{Deserialize, Serialize};
 
-/// The machine model the observer believes in (spec motor-control §5.1). It may differ from the
-/// true plant (robustness studies, spec §5.5); build it with [`ObserverModel::from_motor`] and
-/// [`MotorParams::scaled`] for a mismatch.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ObserverModel<T = f64> {
-    /// Stator resistance R̂_s \[Ω\]. Default 0.45 (Table 1).
-    pub rs_ohm: T,
-    /// d-axis inductance L̂_d \[H\]. Default 0.54e-3.
-    pub ld_h: T,
-    /// q-axis inductance L̂_q \[H\]. Default 1.05e-3.
-    pub lq_h: T,
-    /// Permanent-magnet flux linkage Φ̂_f \[Wb\]. Default 0.148.
-    pub flux_pm_wb: T,
-    /// Pole pairs p \[–\] (as a scalar, used to convert ω̂_e to Ω̂). Default 3.
-    pub pole_pairs: T,
-}
-
-impl<T: Real> Default for ObserverModel<T> {
-    fn default() -> Self {
-        Self::from_motor(&MotorParams::default())
-    }
-}
-
-impl<T: Real> ObserverModel<T> {
-    /// Takes R_s, L_d, L_q, Φ_f and p from plant parameters (rounded to `T`).
-    pub fn from_motor(m: &MotorParams) -> Self {
-        Self {
-            rs_ohm: T::from_f64(m.rs_ohm),
-            ld_h: T::from_f64(m.ld_h),
-            lq_h: T::from_f64(m.lq_h),
-            flux_pm_wb: T::from_f64(m.flux_pm_wb),
-            pole_pairs: T::from_f64(m.p()),
-        }
-    }
-
-    /// Converts to another scalar type (through f64).
-    pub fn cast<U: Real>(&self) -> ObserverModel<U> {
-        ObserverModel {
-            rs_ohm: U::from_f64(self.rs_ohm.to_f64()),
-            ld_h: U::from_f64(self.ld_h.to_f64()),
-            lq_h: U::from_f64(self.lq_h.to_f64()),
-            flux_pm_wb: U::from_f64(self.flux_pm_wb.to_f64()),
-            pole_pairs: U::from_f64(self.pole_pairs.to_f64()),
-        }
-    }
-
-    /// Validates every field: all finite and > 0 (checked in `T`, so an f32 build computes no f64).
-    pub fn validate(&self) -> Result<(), ParamError> {
-        positive("observer.model.rs_ohm", self.rs_ohm)?;
-        positive("observer.model.ld_h", self.ld_h)?;
-        positive("observer.model.lq_h", self.lq_h)?;
-        positive("observer.model.flux_pm_wb", self.flux_pm_wb)?;
-        positive("observer.model.pole_pairs", self.pole_pairs)?;
-        Ok(())
-    }
+/// Validates the observer's machine model: all finite and > 0 (checked in `T`, so an f32 build
+/// computes no f64); errors name `observer.model.*`.
+fn validate_model<T: Real>(m: &MotorModel<T>) -> Result<(), ParamError> {
+    positive("observer.model.rs_ohm", m.rs_ohm)?;
+    positive("observer.model.ld_h", m.ld_h)?;
+    positive("observer.model.lq_h", m.lq_h)?;
+    positive("observer.model.flux_pm_wb", m.flux_pm_wb)?;
+    positive("observer.model.pole_pairs", m.pole_pairs)?;
+    Ok(())
 }
 
 /// Adaptation law of the speed estimate (spec motor-control §5.2, erratum E11). The three differ in
@@ -111,8 +64,8 @@ pub enum VoltageTiming {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default, bound(deserialize = "T: Real + Deserialize<'de>"))]
 pub struct MrasParams<T = f64> {
-    /// The controller's machine model. Default: Table 1 (`table1_reproduce`).
-    pub model: ObserverModel<T>,
+    /// The controller's machine model (spec §5.1). Default: Table 1 (`table1_reproduce`).
+    pub model: MotorModel<T>,
     /// Proportional gain K_p \[rad/s per A²\]. Default 0.2 (spec §5.4).
     pub kp: T,
     /// Integral gain K_i \[rad/s² per A²\]. Default 200 (spec §5.4).
@@ -141,7 +94,7 @@ pub struct MrasParams<T = f64> {
 impl<T: Real> Default for MrasParams<T> {
     fn default() -> Self {
         Self {
-            model: ObserverModel::default(),
+            model: MotorModel::default(),
             kp: T::from_f64(0.2),
             ki: T::from_f64(200.0),
             law: MrasLaw::default(),
@@ -159,7 +112,7 @@ impl<T: Real> Default for MrasParams<T> {
 impl<T: Real> MrasParams<T> {
     /// Default parameters with the observer model taken from `motor`.
     pub fn for_motor(motor: &MotorParams) -> Self {
-        Self { model: ObserverModel::from_motor(motor), ..Self::default() }
+        Self { model: MotorModel::from_motor(motor), ..Self::default() }
     }
 
     /// Converts to another scalar type (through f64).
@@ -182,7 +135,7 @@ impl<T: Real> MrasParams<T> {
 
     /// Validates every field; the error names the first offending one. The checks run in `T`.
     pub fn validate(&self) -> Result<(), ParamError> {
-        self.model.validate()?;
+        validate_model(&self.model)?;
         non_negative("observer.kp", self.kp)?;
         non_negative("observer.ki", self.ki)?;
         let ts = positive("observer.ts_s", self.ts_s)?;
@@ -214,7 +167,7 @@ impl<T: Real> MrasParams<T> {
 /// Largest |ω_e| \[rad/s\] for which the forward-Euler adjustable model is stable, i.e. the
 /// eigenvalues of I + T_s A(ω_e) lie inside the unit circle: 1 + T_s tr A + T_s² det A < 1 with
 /// tr A = −(R/L_d + R/L_q) and det A = R²/(L_d L_q) + ω_e² (spec motor-control §5.3). 0 if none.
-pub fn euler_speed_elec_bound<T: Real>(model: &ObserverModel<T>, ts_s: T) -> T {
+pub fn euler_speed_elec_bound<T: Real>(model: &MotorModel<T>, ts_s: T) -> T {
     let a = model.rs_ohm / model.ld_h;
     let b = model.rs_ohm / model.lq_h;
     let w2 = (a + b) / ts_s - a * b;

@@ -1,6 +1,7 @@
 //! Two-level three-leg voltage-source inverter with ideal switches (spec motor-control §2.1).
 
 use crate::frames::{Abc, AlphaBeta};
+use crate::math::Real;
 use serde::{Deserialize, Serialize};
 
 /// Leg states S_a, S_b, S_c ∈ {0, 1} (1 = upper switch on), packed as bits a = 4, b = 2, c = 1 so that
@@ -66,12 +67,14 @@ impl SwitchState {
 
     /// Stator voltage space vector (spec §2.1):
     /// v_α = (V_dc/3)(2S_a − S_b − S_c), v_β = (V_dc/√3)(S_b − S_c) [V].
+    /// Generic over the scalar (f64 in the simulator, f32 on the MCU: no f64 arithmetic then).
     #[inline]
-    pub fn voltage(self, v_dc: f64) -> AlphaBeta<f64> {
-        let (a, b, c) = (self.a() as i32 as f64, self.b() as i32 as f64, self.c() as i32 as f64);
+    pub fn voltage<T: Real>(self, v_dc: T) -> AlphaBeta<T> {
+        let leg = |on: bool| if on { T::ONE } else { T::ZERO };
+        let (a, b, c) = (leg(self.a()), leg(self.b()), leg(self.c()));
         AlphaBeta {
-            alpha: v_dc / 3.0 * (2.0 * a - b - c),
-            beta: v_dc * (1.0 / 1.732_050_807_568_877_2) * (b - c),
+            alpha: v_dc / T::from_f64(3.0) * (T::from_f64(2.0) * a - b - c),
+            beta: v_dc * T::from_f64(1.0 / 1.732_050_807_568_877_2) * (b - c),
         }
     }
 

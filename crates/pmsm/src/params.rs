@@ -1,6 +1,7 @@
 //! Motor and shaft parameters (spec motor-control §0 Table 1, §8.1).
 
 use crate::error::{ParamError, in_range, positive};
+use crate::math::Real;
 use serde::{Deserialize, Serialize};
 
 /// IPMSM electrical parameters. Defaults: Table 1 with the `table1_reproduce` current limit (94 A).
@@ -91,6 +92,56 @@ impl MotorParams {
             lq_h: self.lq_h * lq,
             flux_pm_wb: self.flux_pm_wb * flux,
             ..*self
+        }
+    }
+}
+
+/// What a controller believes about the machine (spec motor-control §3.1, §4, §5.1): R̂_s, L̂_d,
+/// L̂_q, Φ̂_f and p in the controller's scalar `T` (f64 in the simulator, f32 on the MCU). Shared by
+/// the DTC estimator and MTPA (`dtc`) and the MRAS observer (`observer`). It may differ from the
+/// true plant (robustness studies, spec §5.5): build it with [`MotorModel::from_motor`] on
+/// [`MotorParams::scaled`] for a mismatch.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MotorModel<T = f64> {
+    /// Stator resistance R̂_s \[Ω\]. Default 0.45 (Table 1).
+    pub rs_ohm: T,
+    /// d-axis inductance L̂_d \[H\]. Default 0.54e-3.
+    pub ld_h: T,
+    /// q-axis inductance L̂_q \[H\]. Default 1.05e-3.
+    pub lq_h: T,
+    /// Permanent-magnet flux linkage Φ̂_f \[Wb\]. Default 0.148.
+    pub flux_pm_wb: T,
+    /// Pole pairs p \[–\] as a scalar (converts between electrical and mechanical speed). Default 3.
+    pub pole_pairs: T,
+}
+
+impl<T: Real> Default for MotorModel<T> {
+    fn default() -> Self {
+        Self::from_motor(&MotorParams::default())
+    }
+}
+
+impl<T: Real> MotorModel<T> {
+    /// Takes R_s, L_d, L_q, Φ_f and p from plant parameters (each rounded to `T`).
+    pub fn from_motor(m: &MotorParams) -> Self {
+        Self {
+            rs_ohm: T::from_f64(m.rs_ohm),
+            ld_h: T::from_f64(m.ld_h),
+            lq_h: T::from_f64(m.lq_h),
+            flux_pm_wb: T::from_f64(m.flux_pm_wb),
+            pole_pairs: T::from_f64(m.p()),
+        }
+    }
+
+    /// Converts to another scalar type (through f64).
+    pub fn cast<U: Real>(&self) -> MotorModel<U> {
+        MotorModel {
+            rs_ohm: U::from_f64(self.rs_ohm.to_f64()),
+            ld_h: U::from_f64(self.ld_h.to_f64()),
+            lq_h: U::from_f64(self.lq_h.to_f64()),
+            flux_pm_wb: U::from_f64(self.flux_pm_wb.to_f64()),
+            pole_pairs: U::from_f64(self.pole_pairs.to_f64()),
         }
     }
 }

@@ -83,7 +83,7 @@ impl ObserverConfig {
     /// The observer parameters for a controller model, period and initial angle.
     pub fn params(&self, model: &MotorParams, ts: f64, theta_elec0: f64) -> observer::MrasParams<f64> {
         observer::MrasParams {
-            model: observer::ObserverModel::from_motor(model),
+            model: pmsm::MotorModel::from_motor(model),
             kp: self.kp,
             ki: self.ki,
             law: self.law,

@@ -11,7 +11,6 @@ pub mod config;
 pub mod dataset;
 pub mod error;
 pub mod metrics;
-pub mod mmsi;
 pub mod models;
 pub mod noise;
 pub mod open_loop;

@@ -10,7 +10,7 @@ use crate::metrics::{ObserverAcc, ObserverMetrics, SpeedMetrics, SpeedTracker, W
 use crate::noise::Gaussian;
 use crate::trace::{Signal, Trace, sig};
 use dtc::dtnc::{NeuralSelector, Selector};
-use dtc::{ControllerModel, DriveController, DriveInputs, DriveOutput, DriveSettings, HysteresisTable};
+use dtc::{DriveController, DriveInputs, DriveOutput, DriveSettings, HysteresisTable};
 use observer::Mras;
 use pmsm::{AlphaBeta, Machine, MachineState, SwitchState, rk4_step};
 use serde::Serialize;
@@ -145,14 +145,15 @@ impl Test1Sim {
         let model_params = cfg.motor.scaled(ms.rs, ms.ld, ms.lq, ms.flux_pm);
         let theta_e0 = cfg.motor.p() * cfg.scenario.theta_mech0_rad;
         let settings = DriveSettings {
-            model: ControllerModel::from_motor(&model_params),
-            i_max: cfg.motor.i_max_a,
-            ts: c.control_period_s,
-            speed_divider: c.speed_divider,
-            flux_estimator: c.flux_estimator,
-            smc: c.smc,
             flux_cap_v_dc: c.flux_cap.then_some(cfg.inverter.v_dc_v),
             theta_elec0: pmsm::math::wrap_2pi(theta_e0),
+            ..DriveSettings::from_motor(
+                &model_params,
+                c.control_period_s,
+                c.speed_divider,
+                c.flux_estimator,
+                c.smc,
+            )
         };
         let selector = match c.controller {
             ControllerKind::Dtc => {

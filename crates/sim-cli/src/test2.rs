@@ -3,7 +3,7 @@
 //!
 //! Topology (spec vehicle §0.2): inverter A feeds M1 (front right, wheel 0) and M2 (rear right,
 //! wheel 1), inverter B feeds M3 (front left, wheel 2) and M4 (rear left, wheel 3). Each inverter is
-//! a master–slave DTC drive ([`crate::mmsi`]); the ED (vehicle §5.2) gives one speed reference per
+//! a master–slave DTC drive ([`dtc::pair`]); the ED (vehicle §5.2) gives one speed reference per
 //! side.
 //!
 //! Coupling (vehicle §2.1, §7, Decisions 6–8): the coupled state is the four machines' electrical
@@ -22,9 +22,9 @@
 use crate::config::{ControlConfig, ControllerKind, ObserverConfig, SpeedSource, finite, positive};
 use crate::error::{EngineError, Result, config_err};
 use crate::metrics::Stats;
-use crate::mmsi::{self, MasterRule, MmsiDrive, MmsiInputs, MmsiOutput, MmsiSettings, PairSpeedSource};
 use crate::trace::{Signal, Trace, sig};
-use dtc::SmcParams;
+use dtc::pair::{self, MasterRule, PairDrive, PairInputs, PairOutput, PairSettings, PairSpeedSource};
+use dtc::{DriveSettings, SmcParams};
 use pmsm::math::{Real, wrap_2pi};
 use pmsm::{AlphaBeta, Dq, InverterParams, Machine, MechParams, MotorParams, OdeState};
 use serde::{Deserialize, Serialize};
@@ -782,7 +782,7 @@ pub struct Test2Sim {
     ctx: RhsContext,
     x: CoupledState,
     start: CoupledState,
-    drives: [MmsiDrive; 2],
+    drives: [PairDrive<f64>; 2],
     k: u64,
     n_end: u64,
     ts: f64,
@@ -853,19 +853,15 @@ impl Test2Sim {
         };
         let mut mras = cfg.observer.params(&model, ts, 0.0);
         let s = &cfg.scenario;
-        let drive = mmsi::drive_settings(
-            &model,
-            ts,
-            c.speed_divider,
-            c.flux_estimator,
-            c.smc,
-            c.flux_cap.then_some(cfg.inverter.v_dc_v),
-        );
+        let drive = DriveSettings {
+            flux_cap_v_dc: c.flux_cap.then_some(cfg.inverter.v_dc_v),
+            ..DriveSettings::from_motor(&model, ts, c.speed_divider, c.flux_estimator, c.smc)
+        };
         let mut drives = Vec::with_capacity(2);
         for side in 0..2 {
             let w0 = p.motor_speed_mech(v0.wheel_speed[front_of(side)]);
             mras.speed_elec0 = model.p() * w0;
-            let set = MmsiSettings {
+            let set = PairSettings {
                 drive,
                 flux_band_wb: c.flux_band_wb,
                 torque_band_nm: c.torque_band_nm,
@@ -887,15 +883,16 @@ impl Test2Sim {
                 v_dc_v: cfg.inverter.v_dc_v,
                 delay_one_sample: c.delay_one_sample,
             };
-            let mut d = MmsiDrive::new(set)?;
+            let mut d = PairDrive::new(set)?;
             if sc.initial_speed_mps != 0.0 && s.preset_speed_loop {
                 let t = vehicle::resistance::steady_wheel_torques(&p, sc.initial_speed_mps);
                 let wheel = 2 * side + set.initial_master;
-                d.preset_speed_loop(w0, t[wheel] / g, &c.smc);
+                d.preset_speed_loop(w0, t[wheel] / g);
             }
             drives.push(d);
         }
-        let drives: [MmsiDrive; 2] = drives.try_into().map_err(|_| config_err("control", "two drives"))?;
+        let drives: [PairDrive<f64>; 2] =
+            drives.try_into().map_err(|_| config_err("control", "two drives"))?;
         let n_end = sc.steps(step_ns);
         let n_sec = (cfg.scenario.t_end_s.ceil() as usize).max(1);
         Ok(Self {
@@ -961,7 +958,7 @@ impl Test2Sim {
         &self.x
     }
     /// The master–slave drive of inverter `side` (0 = A, right: M1, M2; 1 = B, left: M3, M4).
-    pub fn drive(&self, side: usize) -> Option<&MmsiDrive> {
+    pub fn drive(&self, side: usize) -> Option<&PairDrive<f64>> {
         self.drives.get(side)
     }
 
@@ -980,7 +977,7 @@ impl Test2Sim {
         &self.trace
     }
     /// The two drives (A, B).
-    pub fn drives(&self) -> &[MmsiDrive; 2] {
+    pub fn drives(&self) -> &[PairDrive<f64>; 2] {
         &self.drives
     }
 
@@ -1008,10 +1005,10 @@ impl Test2Sim {
             speed[i] = p.motor_speed_mech(self.x.vehicle.wheel_speed[i]);
         }
         // 3. Both master–slave drives (motor-control §2.3, §3.7).
-        let mut outs = [MmsiOutput::default(); 2];
+        let mut outs = [PairOutput::default(); 2];
         for side in 0..2 {
             let (a, b) = (2 * side, 2 * side + 1);
-            let inp = MmsiInputs {
+            let inp = PairInputs {
                 i_ab: [i_ab[a], i_ab[b]],
                 theta_elec: [theta_e[a], theta_e[b]],
                 speed_mech: [speed[a], speed[b]],
@@ -1049,7 +1046,7 @@ impl Test2Sim {
         te: &[f64; 4],
         delta: f64,
         motor_ref: &[f64; 2],
-        outs: &[MmsiOutput; 2],
+        outs: &[PairOutput<f64>; 2],
         i_ab: &[AlphaBeta<f64>; 4],
     ) {
         let p = &self.p;
@@ -1076,7 +1073,7 @@ impl Test2Sim {
                 abc.b,
                 abc.c,
                 psi.norm(),
-                mmsi::load_angle(psi),
+                pair::load_angle(psi),
                 outs[side].speed_mech[i % 2],
             ]);
         }

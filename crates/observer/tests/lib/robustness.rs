@@ -2,8 +2,8 @@
 //! average (else the angle would drift without bound), with a bounded angle bias.
 
 use crate::harness::{Trace, run_f64};
-use observer::{Mras, MrasLaw, MrasParams, ObserverModel};
-use pmsm::{Dq, MotorParams};
+use observer::{Mras, MrasLaw, MrasParams};
+use pmsm::{Dq, MotorModel, MotorParams};
 
 #[test]
 fn parameter_mismatch_gives_a_bounded_angle_bias_and_no_mean_speed_error() {
@@ -20,7 +20,7 @@ fn parameter_mismatch_gives_a_bounded_angle_bias_and_no_mean_speed_error() {
     for law in [MrasLaw::Weighted, MrasLaw::Paper28, MrasLaw::Identity] {
         for (name, model) in cases {
             let p = MrasParams::<f64> {
-                model: ObserverModel::from_motor(&model),
+                model: MotorModel::from_motor(&model),
                 law,
                 speed_elec0: 3.0 * 380.0,
                 ..Default::default()
