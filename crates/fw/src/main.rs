@@ -10,11 +10,18 @@
 //!    the `Selector` enum keeps the hysteresis-table branch in the image too (about 0.6 KiB);
 //! 4. the inverter voltage of the chosen state for the next step's estimators.
 //!
+//! It also links one step of the master–slave pair on a shared inverter ([`dtc::pair::PairDrive`]
+//! `<f32>`, §2.3: two MRAS observers, two flux estimators, master selection by load angle, the
+//! master's SMC + MTPA + hysteresis-table DTC), run when its own mailbox [`FW_PAIR_INPUTS`] gets a
+//! new sample, so `scripts/fw-size.sh` can report what the pair adds (feature `pair`, default on;
+//! `--no-default-features` builds the single drive alone).
+//!
 //! The network is the committed `models/dtnc-raw.json`, embedded as f32 constants by `build.rs`.
 //! No heap, no runtime crate: [`Reset`] is the entry, linked by rust-lld with `link.x`. Inputs are
-//! read with volatile loads from [`FW_INPUTS`] and the results written with volatile stores to
-//! [`FW_OUTPUTS`] (in a real board these would be ADC results and timer compare registers), so
-//! the optimiser cannot fold the controller away. `scripts/fw-size.sh` reports the section sizes.
+//! read with volatile loads from [`FW_INPUTS`] / [`FW_PAIR_INPUTS`] and the results written with
+//! volatile stores to [`FW_OUTPUTS`] / [`FW_PAIR_OUTPUTS`] (in a real board these would be ADC
+//! results and timer compare registers), so the optimiser cannot fold the controllers away.
+//! `scripts/fw-size.sh` reports the section sizes and what each step reaches.
 #![no_std]
 #![no_main]
 #![warn(missing_docs)]
@@ -23,11 +30,15 @@ use core::cell::UnsafeCell;
 use core::mem::MaybeUninit;
 use core::ptr::{addr_of, addr_of_mut};
 
+#[cfg(feature = "pair")]
+use dtc::ZeroVectorMode;
 use dtc::dtnc::{NeuralSelector, Selector};
-use dtc::{ControllerModel, DriveController, DriveInputs, DriveSettings, FluxEstimatorKind, SmcParams};
+#[cfg(feature = "pair")]
+use dtc::pair::{MasterRule, PairDrive, PairInputs, PairSettings, PairSpeedSource};
+use dtc::{DriveController, DriveInputs, DriveSettings, FluxEstimatorKind, SmcParams};
 use nn::{Dense, InputScaling, Mlp};
 use observer::{Mras, MrasParams};
-use pmsm::{Abc, AlphaBeta, MotorParams, SwitchState};
+use pmsm::{Abc, AlphaBeta, MotorParams};
 
 /// The committed DTNC network as f32 constants (generated).
 #[allow(missing_docs, dead_code)]
@@ -90,6 +101,60 @@ pub static mut FW_OUTPUTS: Outputs = Outputs {
     sequence: 0,
 };
 
+/// Sampled inputs of one control period of the shared-inverter pair (spec §2.3).
+#[cfg(feature = "pair")]
+#[repr(C)]
+#[derive(Clone, Copy)]
+pub struct PairMailboxIn {
+    /// Phase currents i_a, i_b of machine 1 and 2 [A] (i_c = −i_a − i_b).
+    pub i_a: [f32; 2],
+    /// See `i_a`.
+    pub i_b: [f32; 2],
+    /// Speed reference Ω* [rad/s].
+    pub speed_ref: f32,
+    /// Ω̇* [rad/s²].
+    pub accel_ref: f32,
+    /// Incremented by the ADC-complete interrupt: a new sample is ready when it changes.
+    pub sequence: u32,
+}
+
+/// What one pair step hands to the PWM timer and to the telemetry.
+#[cfg(feature = "pair")]
+#[repr(C)]
+#[derive(Clone, Copy)]
+pub struct PairMailboxOut {
+    /// Switch state S_a S_b S_c (bits 2, 1, 0) of the shared inverter.
+    pub switch: u32,
+    /// Master index (0 or 1).
+    pub master: u32,
+    /// Estimated mechanical speed Ω̂ of each machine [rad/s] (MRAS).
+    pub speed_mech: [f32; 2],
+    /// Torque reference T* [N·m].
+    pub torque_ref: f32,
+    /// Flux reference ψ* [Wb] (MTPA).
+    pub flux_ref: f32,
+    /// Sequence number of the sample these outputs belong to.
+    pub sequence: u32,
+}
+
+/// Pair input mailbox (volatile loads only).
+#[cfg(feature = "pair")]
+#[unsafe(no_mangle)]
+pub static mut FW_PAIR_INPUTS: PairMailboxIn =
+    PairMailboxIn { i_a: [0.0; 2], i_b: [0.0; 2], speed_ref: 0.0, accel_ref: 0.0, sequence: 0 };
+
+/// Pair output mailbox (volatile stores only).
+#[cfg(feature = "pair")]
+#[unsafe(no_mangle)]
+pub static mut FW_PAIR_OUTPUTS: PairMailboxOut = PairMailboxOut {
+    switch: 0,
+    master: 0,
+    speed_mech: [0.0; 2],
+    torque_ref: 0.0,
+    flux_ref: 0.0,
+    sequence: 0,
+};
+
 /// The complete controller state (observer, drive controller with the network, last voltage).
 struct Drive {
     mras: Mras<f32>,
@@ -105,16 +170,8 @@ impl Drive {
     /// failed validation, which the host tests rule out.
     fn new() -> Option<Self> {
         let motor = MotorParams::default();
-        let settings = DriveSettings::<f32> {
-            model: ControllerModel::from_motor(&motor),
-            i_max: motor.i_max_a as f32,
-            ts: TS,
-            speed_divider: 5,
-            flux_estimator: FluxEstimatorKind::Pure,
-            smc: SmcParams::default(),
-            flux_cap_v_dc: None,
-            theta_elec0: 0.0,
-        };
+        let settings =
+            DriveSettings::<f32>::from_motor(&motor, TS, 5, FluxEstimatorKind::Pure, SmcParams::default());
         let net = Mlp::<f32, 3>::new(
             Dense { weights: weights::W1, biases: weights::B1 },
             Dense { weights: weights::W2, biases: weights::B2 },
@@ -143,7 +200,7 @@ impl Drive {
             accel_ref: inp.accel_ref,
             speed_elec: est.speed_elec,
         });
-        self.v_prev = voltage_f32(out.switch, inp.v_dc);
+        self.v_prev = out.switch.voltage(inp.v_dc);
         Outputs {
             switch: u32::from(out.switch.0),
             speed_mech: est.speed_mech,
@@ -156,12 +213,61 @@ impl Drive {
     }
 }
 
-/// Stator voltage of a switch state in f32 (spec §2.1; `SwitchState::voltage` is the f64 form):
-/// v_α = (V_dc/3)(2S_a − S_b − S_c), v_β = (V_dc/√3)(S_b − S_c) [V].
-#[inline]
-fn voltage_f32(s: SwitchState, v_dc: f32) -> AlphaBeta<f32> {
-    let (a, b, c) = (f32::from(u8::from(s.a())), f32::from(u8::from(s.b())), f32::from(u8::from(s.c())));
-    AlphaBeta { alpha: v_dc / 3.0 * (2.0 * a - b - c), beta: v_dc * 0.577_350_26 * (b - c) }
+/// The master–slave pair on one inverter (spec §2.3) in f32: Table 1 machines, the spec's
+/// defaults (h_ψ = 2 mWb, h_T = 0.5 N·m, minimum-switching zero vectors, MRAS per machine, master by
+/// load angle with h_ms = 1°, 1 ms dwell), V_dc = 400 V.
+#[cfg(feature = "pair")]
+struct Pair {
+    drive: PairDrive<f32>,
+}
+
+#[cfg(feature = "pair")]
+impl Pair {
+    /// `None` only if a constant failed validation, which the host tests rule out.
+    fn new() -> Option<Self> {
+        let motor = MotorParams::default();
+        let mut mras = MrasParams::<f64>::for_motor(&motor);
+        mras.ts_s = TS;
+        let set = PairSettings::<f32> {
+            drive: DriveSettings::from_motor(&motor, TS, 5, FluxEstimatorKind::Pure, SmcParams::default()),
+            flux_band_wb: 0.002,
+            torque_band_nm: 0.5,
+            zero_vector: ZeroVectorMode::MinSwitching,
+            mras: mras.cast::<f32>(),
+            speed_source: PairSpeedSource::Mras,
+            rule: MasterRule::LoadAngle,
+            angle_hysteresis_rad: 1f32.to_radians(),
+            speed_hysteresis_rad_s: 0.05,
+            torque_hysteresis_nm: 1.0,
+            dwell_steps: 50,
+            initial_master: 0,
+            v_dc_v: 400.0,
+            delay_one_sample: false,
+        };
+        Some(Self { drive: PairDrive::new(set).ok()? })
+    }
+
+    /// One control step of the pair (spec §3.7 with §2.3).
+    #[inline(never)]
+    fn step(&mut self, inp: &PairMailboxIn) -> PairMailboxOut {
+        let i_ab: [AlphaBeta<f32>; 2] = core::array::from_fn(|m| {
+            Abc { a: inp.i_a[m], b: inp.i_b[m], c: -inp.i_a[m] - inp.i_b[m] }.to_alpha_beta()
+        });
+        let out = self.drive.update(&PairInputs {
+            i_ab,
+            speed_ref: inp.speed_ref,
+            accel_ref: inp.accel_ref,
+            ..PairInputs::default()
+        });
+        PairMailboxOut {
+            switch: u32::from(out.switch.0),
+            master: out.master as u32,
+            speed_mech: out.speed_mech,
+            torque_ref: out.torque_ref,
+            flux_ref: out.flux_ref,
+            sequence: inp.sequence,
+        }
+    }
 }
 
 /// Statically allocated storage for the controller (counted in `.bss`).
@@ -169,6 +275,8 @@ struct Slot<T>(UnsafeCell<MaybeUninit<T>>);
 // SAFETY: only `Reset` (a single thread of execution) touches the slot.
 unsafe impl<T> Sync for Slot<T> {}
 static DRIVE: Slot<Drive> = Slot(UnsafeCell::new(MaybeUninit::uninit()));
+#[cfg(feature = "pair")]
+static PAIR: Slot<Pair> = Slot(UnsafeCell::new(MaybeUninit::uninit()));
 
 unsafe extern "C" {
     static mut __sbss: u32;
@@ -199,8 +307,8 @@ unsafe fn init_ram() {
     }
 }
 
-/// Reset handler: initialises RAM and the controller, then runs one controller step per new
-/// sample, forever.
+/// Reset handler: initialises RAM and the controllers, then runs one controller step per new
+/// sample of each mailbox, forever.
 ///
 /// # Safety
 /// Called by the hardware only (vector table).
@@ -209,19 +317,36 @@ pub unsafe extern "C" fn Reset() -> ! {
     // SAFETY: first code after reset; single thread of execution.
     unsafe { init_ram() };
     let Some(drive) = Drive::new() else { halt() };
-    // SAFETY: the slot is written once here and only used through `drive` below.
+    // SAFETY: each slot is written once here and only used through `drive` / `pair` below.
     let drive = unsafe { (*DRIVE.0.get()).write(drive) };
+    #[cfg(feature = "pair")]
+    let Some(pair) = Pair::new() else { halt() };
+    // SAFETY: as above.
+    #[cfg(feature = "pair")]
+    let pair = unsafe { (*PAIR.0.get()).write(pair) };
     let mut last = u32::MAX;
+    #[cfg(feature = "pair")]
+    let mut last_pair = u32::MAX;
     loop {
         // SAFETY: plain-old-data mailboxes, accessed only with volatile operations.
         let inp = unsafe { addr_of!(FW_INPUTS).read_volatile() };
-        if inp.sequence == last {
-            continue;
+        if inp.sequence != last {
+            last = inp.sequence;
+            let out = drive.step(&inp);
+            // SAFETY: as above.
+            unsafe { addr_of_mut!(FW_OUTPUTS).write_volatile(out) };
         }
-        last = inp.sequence;
-        let out = drive.step(&inp);
-        // SAFETY: as above.
-        unsafe { addr_of_mut!(FW_OUTPUTS).write_volatile(out) };
+        #[cfg(feature = "pair")]
+        {
+            // SAFETY: as above.
+            let inp = unsafe { addr_of!(FW_PAIR_INPUTS).read_volatile() };
+            if inp.sequence != last_pair {
+                last_pair = inp.sequence;
+                let out = pair.step(&inp);
+                // SAFETY: as above.
+                unsafe { addr_of_mut!(FW_PAIR_OUTPUTS).write_volatile(out) };
+            }
+        }
     }
 }
 
