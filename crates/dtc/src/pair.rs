@@ -318,3 +318,79 @@ impl<T: Real> PairDrive<T> {
 pub fn load_angle<T: Real>(psi: Dq<T>) -> T {
     psi.q.atan2(psi.d)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::flux_estimator::FluxEstimatorKind;
+    use crate::speed_controller::SmcParams;
+    use pmsm::MotorParams;
+
+    fn drive<T: Real>(initial_master: usize) -> PairDrive<T> {
+        let motor = MotorParams::default();
+        let mut mras = MrasParams::<f64>::for_motor(&motor);
+        mras.ts_s = 20e-6;
+        let set = PairSettings::<T> {
+            drive: DriveSettings::from_motor(&motor, 20e-6, 5, FluxEstimatorKind::Pure, SmcParams::default()),
+            flux_band_wb: T::from_f64(0.002),
+            torque_band_nm: T::from_f64(0.5),
+            zero_vector: ZeroVectorMode::MinSwitching,
+            mras: mras.cast(),
+            speed_source: PairSpeedSource::Encoder,
+            rule: MasterRule::LoadAngle,
+            angle_hysteresis_rad: T::from_f64(1f64.to_radians()),
+            speed_hysteresis_rad_s: T::from_f64(0.05),
+            torque_hysteresis_nm: T::ONE,
+            dwell_steps: 3,
+            initial_master,
+            v_dc_v: T::from_f64(400.0),
+            delay_one_sample: false,
+        };
+        PairDrive::new(set).unwrap()
+    }
+
+    /// Encoder inputs with machine 0 at θ_e = 0 and machine 1 at `theta1` [rad], speed ref 10 rad/s.
+    fn step<T: Real>(d: &mut PairDrive<T>, theta1: f64) -> PairOutput<T> {
+        d.update(&PairInputs {
+            theta_elec: [T::ZERO, T::from_f64(theta1)],
+            speed_ref: T::from_f64(10.0),
+            ..PairInputs::default()
+        })
+    }
+
+    fn load_angle_rule<T: Real>() {
+        // Motoring (T* ≥ 0): rotor 1 lagging by 2° > h_ms ⇒ machine 1 becomes master at once.
+        let mut d = drive::<T>(0);
+        let o = step(&mut d, -2f64.to_radians());
+        assert!(o.master_changed && o.master == 1 && d.master_switches() == 1);
+        // Inside the band (0.5°): keep. Rotor 0 lagging by 2°: back to 0, but only after the dwell.
+        assert_eq!(step(&mut d, -0.5f64.to_radians()).master, 1);
+        assert_eq!(step(&mut d, 2f64.to_radians()).master, 1);
+        assert_eq!(step(&mut d, 2f64.to_radians()).master, 0);
+        assert_eq!(d.master_switches(), 2);
+        // The shared inverter applies the master's decision to both machines.
+        let o = d.update(&PairInputs::default());
+        assert_eq!(d.voltage(), o.switch.voltage(T::from_f64(400.0)));
+    }
+
+    #[test]
+    fn master_by_load_angle_with_hysteresis_and_dwell_f64_and_f32() {
+        load_angle_rule::<f64>();
+        load_angle_rule::<f32>();
+    }
+
+    #[test]
+    fn flying_start_presets_the_master_loop() {
+        let mut d = drive::<f64>(0);
+        d.preset_speed_loop(50.0, 12.0);
+        assert!((d.torque_ref() - 12.0).abs() < 1e-6, "{}", d.torque_ref());
+        let o = d.update(&PairInputs { speed_mech: [50.0; 2], speed_ref: 50.0, ..PairInputs::default() });
+        assert!((o.torque_ref - 12.0).abs() < 1e-6, "{}", o.torque_ref);
+    }
+
+    #[test]
+    fn load_angle_is_the_flux_angle_from_the_d_axis() {
+        assert_eq!(load_angle(Dq::new(0.148, 0.0)), 0.0);
+        assert!((load_angle(Dq::new(0.1, 0.1)) - core::f64::consts::FRAC_PI_4).abs() < 1e-15);
+    }
+}

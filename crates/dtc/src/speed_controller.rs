@@ -163,17 +163,18 @@ impl<T: Real> SlidingModeController<T> {
     /// input sequence (no plant), so I₁ and I₂ obey the anti-windup rule and, for a given scalar
     /// type, the result is exactly reproducible:
     /// 1. one sample Ω_meas = Ω/α with Ω* = Ω, α = T_ω/τ, which puts the filter on
-    ///    Ω_f = α·Ω/α ≈ Ω; its acceleration sample drives s far negative, so I₂ = −T_ω;
+    ///    Ω_f = α·Ω/α ≈ Ω; its acceleration sample drives s far from zero against the sign of Ω,
+    ///    so I₂ = I₂,₀ = −sign(Ω) T_ω;
     /// 2. N samples with the constant error e = E/N (Ω* = Ω + e), which add T_ω e to I₁ and
     ///    T_ω c e/φ to I₂ (inside the boundary layer), where
-    ///    E = (T − f Ω + J ε T_ω)/(J c T_ω (k + ε/φ)) is the total error they must integrate and
+    ///    E = (T − f Ω − J ε I₂,₀)/(J c T_ω (k + ε/φ)) is the total error they must integrate and
     ///    N = max(1, ⌈|E|/e_max⌉) with e_max = min(φ/c, ½ max(T_max − |T|, 10⁻³)/(J (c + k))), so
     ///    that s stays inside ±φ and T* stays below T_max on the way;
     /// 3. two samples with zero error.
     pub fn preset(&mut self, speed_mech: T, torque: T) -> SmcOutput<T> {
         (self.speed_f, self.i1, self.i2) = (T::ZERO, T::ZERO, T::ZERO);
         self.update(speed_mech, T::ZERO, speed_mech / self.alpha);
-        let need = torque - self.f * speed_mech + self.j_eps * self.t_omega;
+        let need = torque - self.f * speed_mech - self.j_eps * self.i2;
         let total = need / (self.j * self.c * self.t_omega * (self.k + self.eps / self.phi));
         let margin = (self.t_max - torque.abs()).max(T::from_f64(1e-3));
         let e_max = (self.phi / self.c).min(T::HALF * margin / self.kp);
