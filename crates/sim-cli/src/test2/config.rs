@@ -2,8 +2,8 @@
 
 use crate::config::{ControlConfig, ControllerKind, ObserverConfig, SpeedSource, finite, positive};
 use crate::error::{Result, config_err};
-use crate::mmsi::MasterRule;
 use dtc::SmcParams;
+use dtc::pair::MasterRule;
 use pmsm::{InverterParams, MotorParams};
 use serde::{Deserialize, Serialize};
 use vehicle::{EdMode, Params, Scenario};

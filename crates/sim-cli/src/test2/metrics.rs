@@ -2,7 +2,7 @@
 
 use crate::config::SpeedSource;
 use crate::metrics::Stats;
-use crate::mmsi::MasterRule;
+use dtc::pair::MasterRule;
 use serde::Serialize;
 use vehicle::Params;
 use vehicle::scenario::NS_PER_S;

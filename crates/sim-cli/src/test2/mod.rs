@@ -3,7 +3,7 @@
 //!
 //! Topology (spec vehicle §0.2): inverter A feeds M1 (front right, wheel 0) and M2 (rear right,
 //! wheel 1), inverter B feeds M3 (front left, wheel 2) and M4 (rear left, wheel 3). Each inverter is
-//! a master–slave DTC drive ([`crate::mmsi`]); the ED (vehicle §5.2) gives one speed reference per
+//! a master–slave DTC drive ([`dtc::pair`]); the ED (vehicle §5.2) gives one speed reference per
 //! side.
 //!
 //! Coupling (vehicle §2.1, §7, Decisions 6–8): the coupled state is the four machines' electrical

@@ -7,9 +7,9 @@
 //! sampled state with the step's inputs. Speeds are motor-shaft speeds G·Ω_i (= Ω_i at G = 1).
 
 use super::coupled::CoupledState;
-use crate::mmsi::{self, MmsiOutput};
 use crate::trace::{RowCursor, Signal, TraceRow, concat_signals};
 use crate::trace_row;
+use dtc::pair::{self, PairOutput};
 use pmsm::AlphaBeta;
 use vehicle::{Diagnostics, Params};
 
@@ -162,7 +162,7 @@ pub(super) struct Sample<'a> {
     /// Motor-shaft speed reference per side (A, B) [rad/s].
     pub motor_ref: &'a [f64; 2],
     /// Drive outputs (A, B).
-    pub outs: &'a [MmsiOutput; 2],
+    pub outs: &'a [PairOutput<f64>; 2],
     /// Stator currents i_αβ [A].
     pub i_ab: &'a [AlphaBeta<f64>; 4],
     /// Stator fluxes ψ_αβ [Wb].
@@ -193,7 +193,7 @@ impl Sample<'_> {
                 flux_wb: psi.norm(),
                 psi_alpha_wb: self.psi_ab[i].alpha,
                 psi_beta_wb: self.psi_ab[i].beta,
-                load_angle_rad: mmsi::load_angle(psi),
+                load_angle_rad: pair::load_angle(psi),
                 fx_n: dg.fx_n[i],
                 fy_n: dg.fy_n[i],
                 fz_n: dg.fz_n[i],
