@@ -45,14 +45,14 @@ impl Default for SmcParams {
 impl SmcParams {
     /// Validates signs and ranges, naming the field.
     pub fn validate(&self) -> Result<(), pmsm::ParamError> {
-        use pmsm::error::{non_negative, positive};
-        positive("smc.c_per_s", self.c_per_s)?;
-        positive("smc.k_per_s", self.k_per_s)?;
-        non_negative("smc.epsilon_rad_s3", self.epsilon_rad_s3)?;
-        positive("smc.phi_rad_s2", self.phi_rad_s2)?;
-        positive("smc.filter_tau_s", self.filter_tau_s)?;
-        positive("smc.inertia_kgm2", self.inertia_kgm2)?;
-        non_negative("smc.friction_nms", self.friction_nms)?;
+        use numerics::validate::{non_negative, positive};
+        positive("smc.c_per_s", "", self.c_per_s)?;
+        positive("smc.k_per_s", "", self.k_per_s)?;
+        non_negative("smc.epsilon_rad_s3", "", self.epsilon_rad_s3)?;
+        positive("smc.phi_rad_s2", "", self.phi_rad_s2)?;
+        positive("smc.filter_tau_s", "", self.filter_tau_s)?;
+        positive("smc.inertia_kgm2", "", self.inertia_kgm2)?;
+        non_negative("smc.friction_nms", "", self.friction_nms)?;
         Ok(())
     }
 }
@@ -178,14 +178,14 @@ impl Default for SpeedProfile {
 impl SpeedProfile {
     /// Validates the profile's numbers.
     pub fn validate(&self) -> Result<(), pmsm::ParamError> {
-        use pmsm::error::positive;
+        use numerics::validate::positive;
         match *self {
             Self::Ramp { accel_rad_s2 } => {
-                positive("scenario.profile.accel_rad_s2", accel_rad_s2).map(|_| ())
+                positive("scenario.profile.accel_rad_s2", "", accel_rad_s2).map(|_| ())
             }
             Self::SCurve { accel_rad_s2, jerk_rad_s3 } => {
-                positive("scenario.profile.accel_rad_s2", accel_rad_s2)?;
-                positive("scenario.profile.jerk_rad_s3", jerk_rad_s3).map(|_| ())
+                positive("scenario.profile.accel_rad_s2", "", accel_rad_s2)?;
+                positive("scenario.profile.jerk_rad_s3", "", jerk_rad_s3).map(|_| ())
             }
             Self::Step => Ok(()),
         }

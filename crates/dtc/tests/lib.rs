@@ -70,3 +70,106 @@ mod mtpa_reference {
         assert!(p.d.abs() < 1e-9 && p.q.abs() < 1e-6);
     }
 }
+
+/// The DTNC use of the MLP engine (spec motor-control §7): input encoding, decision rule, duties,
+/// and a Levenberg–Marquardt fit of the switching table.
+mod dtnc {
+    use dtc::dtnc::{DtncNet, encode};
+    use nn::{Dense, InputScaling, LmSettings, Mlp, TrainingMeta, WeightsDocument};
+    use pmsm::SwitchState;
+    use pmsm::math::{Real, wrap_2pi};
+
+    /// Sector of spec §3.4 (1..6).
+    fn sector(theta: f64) -> usize {
+        let r = wrap_2pi(theta + core::f64::consts::FRAC_PI_6);
+        ((Real::floor(r / (core::f64::consts::PI / 3.0)) as usize) + 1).clamp(1, 6)
+    }
+
+    /// Takahashi table of spec §3.5 in `Classic` zero-vector mode with zero-width bands on e_ψ and
+    /// ±h_T on e_T: the label function of a switching-table-like data set.
+    fn table_label(e_t: f64, e_psi: f64, theta: f64, h_t: f64) -> SwitchState {
+        let c_psi = e_psi > 0.0;
+        let c_t = if e_t >= h_t {
+            1
+        } else if e_t <= -h_t {
+            -1
+        } else {
+            0
+        };
+        let k = sector(theta) as i32 - 1; // 0-based index of V_k
+        let off = match (c_psi, c_t) {
+            (_, 0) => return if c_psi { SwitchState::V7 } else { SwitchState::V0 },
+            (true, 1) => 1,
+            (true, _) => -1,
+            (false, 1) => 2,
+            (false, _) => -2,
+        };
+        SwitchState::ACTIVE[(k + off).rem_euclid(6) as usize]
+    }
+
+    fn legs(s: SwitchState) -> [f64; 3] {
+        [s.a() as u8 as f64, s.b() as u8 as f64, s.c() as u8 as f64]
+    }
+
+    /// Grid data set of the table (raw controller signals → labels), encoded with `NI`.
+    fn table_data<const NI: usize>(n_t: usize, n_psi: usize, n_th: usize) -> (Vec<[f64; NI]>, Vec<[f64; 3]>) {
+        let s = InputScaling::<f64>::default();
+        let (mut xs, mut ys) = (Vec::new(), Vec::new());
+        for i in 0..n_t {
+            let e_t = -2.0 + 4.0 * (i as f64 + 0.5) / n_t as f64;
+            for j in 0..n_psi {
+                let e_psi = -0.008 + 0.016 * (j as f64 + 0.5) / n_psi as f64;
+                for m in 0..n_th {
+                    let th = -core::f64::consts::PI + core::f64::consts::TAU * (m as f64 + 0.5) / n_th as f64;
+                    xs.push(encode(&s, e_t, e_psi, th));
+                    ys.push(legs(table_label(e_t, e_psi, th, s.h_torque_nm)));
+                }
+            }
+        }
+        (xs, ys)
+    }
+
+    #[test]
+    fn decide_thresholds_at_one_half_and_duties_clamp() {
+        // Zero weights: the outputs are the layer-3 biases whatever the inputs.
+        let mut l3 = Dense::<f64, 10, 3>::zeros();
+        l3.biases = [0.5, 1.1, -0.2];
+        let net = Mlp::new(Dense::zeros(), Dense::zeros(), l3, InputScaling::default()).unwrap();
+        assert_eq!(net.decide(0.0, 0.0, 0.0), SwitchState::from_legs(true, true, false));
+        assert_eq!(net.duties(0.3, -0.001, 2.0), [0.5, 1.0, 0.0]);
+        assert_eq!(nn::AnyMlp::Raw(net).decide(-100.0, 0.0, 0.0), SwitchState::from_legs(true, true, false));
+        // NaN inputs propagate to NaN outputs through a non-zero layer 1 and decide V0.
+        let mut l1 = Dense::<f64, 3, 10>::zeros();
+        l1.weights[0] = [1.0, 0.0, 0.0];
+        let mut l2 = Dense::<f64, 10, 10>::zeros();
+        l2.weights[0][0] = 1.0;
+        let mut l3 = Dense::<f64, 10, 3>::zeros();
+        l3.weights = [[1.0; 10]; 3];
+        let net = Mlp::new(l1, l2, l3, InputScaling::default()).unwrap();
+        assert_eq!(net.decide(f64::NAN, 0.0, 0.0), SwitchState::V0);
+        assert_eq!(net.duties(f64::NAN, 0.0, 0.0), [0.0; 3]);
+    }
+
+    #[test]
+    fn lm_learns_a_switching_table_with_sincos_inputs() {
+        // 4 torque × 2 flux × 30 angle cells of the Takahashi table.
+        let (x, y) = table_data::<4>(4, 2, 30);
+        let (tx, ty, vx, vy) = nn::split_every_nth(&x, &y, 7);
+        let settings = LmSettings { epochs: 30, seed: 1, max_fail: 30, ..LmSettings::default() };
+        let (net, rep) = nn::train_lm(&tx, &ty, &vx, &vy, &settings, &mut |_| {}).unwrap();
+        let acc = nn::accuracy(&net, &tx, &ty);
+        assert_eq!(acc.samples, tx.len() as u64);
+        assert!(acc.bit_accuracy() > 0.95, "bit accuracy {} after {} epochs", acc.bit_accuracy(), rep.epochs);
+        assert!(acc.state_accuracy() > 0.85, "state accuracy {}", acc.state_accuracy());
+        // The weights document records the run and reloads to the same net.
+        let mut summary = rep.summary();
+        summary.train_accuracy = Some(acc);
+        let meta = TrainingMeta::levenberg_marquardt("test-grid-4x2x30", &settings, summary);
+        let text = net.to_json(Some(meta));
+        let doc = WeightsDocument::from_json(&text).unwrap();
+        assert_eq!(doc.to_mlp::<4>().unwrap(), net);
+        let rec = doc.training.unwrap();
+        assert_eq!(rec.settings, Some(settings));
+        assert_eq!(rec.report.unwrap().train_accuracy, Some(acc));
+    }
+}

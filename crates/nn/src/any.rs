@@ -1,9 +1,9 @@
 //! A DTNC net of either angle encoding, chosen at run time (e.g. from a scenario config or from
 //! the `angle_encoding` of a weights document; spec motor-control §7.2).
 
-use crate::mlp::{AngleEncoding, Mlp, OUTPUTS};
-use pmsm::SwitchState;
-use pmsm::math::Real;
+use crate::inputs::{AngleEncoding, InputScaling};
+use crate::mlp::Mlp;
+use numerics::Real;
 
 /// Either the 3-input raw-angle net or the 4-input sin/cos net (spec §7.2).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -23,30 +23,11 @@ impl<T: Real> AnyMlp<T> {
         }
     }
 
-    /// Switch state for e_T [N·m], e_ψ [Wb], θ_s [rad] (spec §7.1; see [`Mlp::decide`]).
-    #[inline]
-    pub fn decide(&self, e_t: T, e_psi: T, theta_s: T) -> SwitchState {
+    /// The input scaling stored with the weights (spec §7.2).
+    pub fn scaling(&self) -> &InputScaling<T> {
         match self {
-            Self::Raw(n) => n.decide(e_t, e_psi, theta_s),
-            Self::SinCos(n) => n.decide(e_t, e_psi, theta_s),
-        }
-    }
-
-    /// Per-leg duties in [0, 1] (spec §7.4(3); see [`Mlp::duties`]).
-    #[inline]
-    pub fn duties(&self, e_t: T, e_psi: T, theta_s: T) -> [T; OUTPUTS] {
-        match self {
-            Self::Raw(n) => n.duties(e_t, e_psi, theta_s),
-            Self::SinCos(n) => n.duties(e_t, e_psi, theta_s),
-        }
-    }
-
-    /// Raw network outputs for e_T [N·m], e_ψ [Wb], θ_s [rad].
-    #[inline]
-    pub fn outputs(&self, e_t: T, e_psi: T, theta_s: T) -> [T; OUTPUTS] {
-        match self {
-            Self::Raw(n) => n.forward(n.encode(e_t, e_psi, theta_s)),
-            Self::SinCos(n) => n.forward(n.encode(e_t, e_psi, theta_s)),
+            Self::Raw(n) => n.scaling(),
+            Self::SinCos(n) => n.scaling(),
         }
     }
 

@@ -31,9 +31,10 @@
 
 use crate::AnyMlp;
 use crate::error::WeightsError;
-use crate::mlp::{AngleEncoding, HIDDEN, InputScaling, Mlp, OUTPUTS};
+use crate::inputs::{AngleEncoding, InputScaling};
+use crate::mlp::{HIDDEN, Mlp, OUTPUTS};
 use crate::settings::{LmSettings, TrainSummary};
-use pmsm::math::Real;
+use numerics::Real;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 use std::string::{String, ToString};

@@ -1,6 +1,6 @@
 //! Typed errors of weight construction and loading (no panics on user input).
 
-use crate::mlp::AngleEncoding;
+use crate::inputs::AngleEncoding;
 use core::fmt;
 #[cfg(feature = "std")]
 use std::string::String;

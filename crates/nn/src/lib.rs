@@ -7,7 +7,7 @@ extern crate std;
 
 pub mod any;
 pub mod error;
-mod math;
+pub mod inputs;
 pub mod mlp;
 pub mod prng;
 
@@ -20,10 +20,8 @@ pub mod train;
 
 pub use any::AnyMlp;
 pub use error::WeightsError;
-pub use mlp::{
-    Accuracy, AngleEncoding, Dense, HIDDEN, InitScheme, InputScaling, Mlp, MlpRaw, MlpSinCos, OUTPUTS,
-    accuracy, logsig, mse, threshold,
-};
+pub use inputs::{AngleEncoding, InputScaling};
+pub use mlp::{Accuracy, Dense, HIDDEN, InitScheme, Mlp, MlpRaw, MlpSinCos, OUTPUTS, accuracy, logsig, mse};
 pub use prng::SplitMix64;
 
 #[cfg(feature = "std")]

@@ -10,127 +10,16 @@
 //! (`weight` has shape (out, in)).
 
 use crate::error::WeightsError;
+use crate::inputs::{AngleEncoding, InputScaling};
 use crate::prng::SplitMix64;
-use pmsm::SwitchState;
-use pmsm::math::Real;
+use numerics::Real;
+use numerics::gateway;
 use serde::{Deserialize, Serialize};
 
 /// Neurons per hidden layer (spec §7.1).
 pub const HIDDEN: usize = 10;
 /// Outputs S_a, S_b, S_c (spec §7.1).
 pub const OUTPUTS: usize = 3;
-
-/// How the stator-flux angle θ_s enters the net (spec §7.2).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum AngleEncoding {
-    /// x₃ = θ_s/π ∈ (−1, 1]: the paper's 3-10-10-3 net (reproduction). Discontinuous at ±π.
-    Raw,
-    /// x₃ = sin θ_s, x₄ = cos θ_s: the continuous 4-10-10-3 variant.
-    SinCos,
-}
-
-impl AngleEncoding {
-    /// Number of network inputs of this encoding (3 or 4).
-    #[inline]
-    pub const fn inputs(self) -> usize {
-        match self {
-            Self::Raw => 3,
-            Self::SinCos => 4,
-        }
-    }
-
-    /// The encoding of a network with `inputs` inputs, if any.
-    #[inline]
-    pub const fn for_inputs(inputs: usize) -> Option<Self> {
-        match inputs {
-            3 => Some(Self::Raw),
-            4 => Some(Self::SinCos),
-            _ => None,
-        }
-    }
-
-    /// Name used in the weights document: `"raw"` or `"sin_cos"`.
-    pub const fn as_str(self) -> &'static str {
-        match self {
-            Self::Raw => "raw",
-            Self::SinCos => "sin_cos",
-        }
-    }
-}
-
-/// Input normalisation of spec §7.2, stored with the weights:
-/// x₁ = clamp(e_T/(4h_T), −1, 1), x₂ = clamp(e_ψ/(4h_ψ), −1, 1).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct InputScaling<T> {
-    /// Torque comparator half-band h_T [N·m] of the DTC the data came from. Default 0.5 (spec §3.3).
-    pub h_torque_nm: T,
-    /// Flux comparator half-band h_ψ [Wb] of the DTC the data came from. Default 0.002 (spec §3.3).
-    pub h_flux_wb: T,
-}
-
-impl<T: Real> Default for InputScaling<T> {
-    fn default() -> Self {
-        Self { h_torque_nm: T::from_f64(0.5), h_flux_wb: T::from_f64(0.002) }
-    }
-}
-
-impl<T: Real> InputScaling<T> {
-    /// Checks both half-bands are finite and > 0.
-    pub fn validate(&self) -> Result<(), WeightsError> {
-        for (field, v) in [("h_torque_nm", self.h_torque_nm), ("h_flux_wb", self.h_flux_wb)] {
-            if !(v.is_finite() && v > T::ZERO) {
-                return Err(WeightsError::Scaling { field, value: v.to_f64() });
-            }
-        }
-        Ok(())
-    }
-
-    /// Converts to another scalar type (rounding to nearest).
-    pub fn cast<U: Real>(&self) -> InputScaling<U> {
-        InputScaling {
-            h_torque_nm: U::from_f64(self.h_torque_nm.to_f64()),
-            h_flux_wb: U::from_f64(self.h_flux_wb.to_f64()),
-        }
-    }
-
-    /// Network inputs for torque error `e_t` = T* − T̂_e [N·m], flux error `e_psi` = ψ* − |ψ̂_s| [Wb]
-    /// and stator-flux angle `theta_s` [rad] (spec §7.2). The encoding follows from `NI`: 3 = raw,
-    /// 4 = sin/cos (for any other `NI` only x₁, x₂ are filled, the rest is 0).
-    ///
-    /// θ_s is expected in (−π, π] (the range of `atan2`); an angle outside it is wrapped first, so
-    /// the raw input is always in (−1, 1]. NaN inputs give NaN features (and the decision V0).
-    #[inline]
-    pub fn encode<const NI: usize>(&self, e_t: T, e_psi: T, theta_s: T) -> [T; NI] {
-        let four = T::from_f64(4.0);
-        let mut x = [T::ZERO; NI];
-        let feats = [
-            (e_t / (four * self.h_torque_nm)).clamp(-T::ONE, T::ONE),
-            (e_psi / (four * self.h_flux_wb)).clamp(-T::ONE, T::ONE),
-        ];
-        for (slot, v) in x.iter_mut().zip(feats) {
-            *slot = v;
-        }
-        let theta = if theta_s > T::PI || theta_s <= -T::PI { pmsm::math::wrap_pi(theta_s) } else { theta_s };
-        match AngleEncoding::for_inputs(NI) {
-            Some(AngleEncoding::Raw) => {
-                if let Some(slot) = x.get_mut(2) {
-                    *slot = theta / T::PI;
-                }
-            }
-            Some(AngleEncoding::SinCos) => {
-                let (s, c) = theta.sin_cos();
-                if let [_, _, xs, xc, ..] = &mut x[..] {
-                    *xs = s;
-                    *xc = c;
-                }
-            }
-            None => {}
-        }
-        x
-    }
-}
 
 /// logsig(n) = 1/(1 + e⁻ⁿ) (MATLAB `logsig`, PyTorch `Sigmoid`).
 #[inline]
@@ -273,7 +162,7 @@ fn init_layer<const I: usize, const O: usize>(
             }
         }
         InitScheme::NguyenWidrow => {
-            let mag = 0.7 * crate::math::pow_f64(O as f64, 1.0 / I as f64);
+            let mag = 0.7 * gateway::pow(O as f64, 1.0 / I as f64);
             for (i, (row, b)) in l.weights.iter_mut().zip(l.biases.iter_mut()).enumerate() {
                 let mut ss = 0.0;
                 for w in row.iter() {
@@ -531,50 +420,11 @@ impl<T: Real, const NI: usize> Mlp<T, NI> {
     pub fn forward(&self, x: [T; NI]) -> [T; OUTPUTS] {
         self.forward_full(&x).2
     }
-
-    /// Normalised inputs for e_T [N·m], e_ψ [Wb], θ_s [rad] with this net's scaling (spec §7.2); see
-    /// [`InputScaling::encode`].
-    #[inline]
-    pub fn encode(&self, e_t: T, e_psi: T, theta_s: T) -> [T; NI] {
-        self.scaling.encode(e_t, e_psi, theta_s)
-    }
-
-    /// Switch state S(k) (spec §7.1): encode, forward, S_x = 1 iff y_x ≥ 0.5 (NaN → 0).
-    #[inline]
-    pub fn decide(&self, e_t: T, e_psi: T, theta_s: T) -> SwitchState {
-        let y = self.forward(self.encode(e_t, e_psi, theta_s));
-        threshold(y)
-    }
-
-    /// Per-leg duty cycles d_a, d_b, d_c ∈ [0, 1] for the `AnnPwm` variant (spec §7.4(3)): the
-    /// outputs clamped to [0, 1] (NaN → 0).
-    #[inline]
-    pub fn duties(&self, e_t: T, e_psi: T, theta_s: T) -> [T; OUTPUTS] {
-        let y = self.forward(self.encode(e_t, e_psi, theta_s));
-        y.map(duty)
-    }
-}
-
-/// S_x = 1 iff y_x ≥ 0.5 (spec §7.1); NaN gives 0.
-#[inline]
-pub fn threshold<T: Real>(y: [T; OUTPUTS]) -> SwitchState {
-    SwitchState::from_legs(y[0] >= T::HALF, y[1] >= T::HALF, y[2] >= T::HALF)
-}
-
-/// Clamp to [0, 1] with NaN → 0.
-#[inline]
-fn duty<T: Real>(y: T) -> T {
-    if y >= T::ONE {
-        T::ONE
-    } else if y >= T::ZERO {
-        y
-    } else {
-        T::ZERO
-    }
 }
 
 /// Classification quality against binary labels (spec §7.2 data): counts of correct bits (each
-/// leg) and of fully correct switch states. A label bit is 1 iff the label value ≥ 0.5.
+/// output, i.e. each leg) and of fully correct output triples (switch states). An output or label
+/// bit is 1 iff its value ≥ 0.5 (NaN → 0), the decision rule of spec §7.1.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Accuracy {
     /// Number of samples compared.
@@ -601,11 +451,11 @@ impl Accuracy {
 pub fn accuracy<T: Real, const NI: usize>(net: &Mlp<T, NI>, x: &[[T; NI]], y: &[[T; OUTPUTS]]) -> Accuracy {
     let mut acc = Accuracy::default();
     for (xi, yi) in x.iter().zip(y) {
-        let got = threshold(net.forward(*xi));
-        let want = threshold(*yi);
+        let out = net.forward(*xi);
+        let correct = out.iter().zip(yi).filter(|(o, t)| (**o >= T::HALF) == (**t >= T::HALF)).count();
         acc.samples += 1;
-        acc.bits_correct += u64::from(3 - got.leg_changes(want));
-        if got == want {
+        acc.bits_correct += correct as u64;
+        if correct == OUTPUTS {
             acc.states_correct += 1;
         }
     }
@@ -653,20 +503,6 @@ mod tests {
         assert_eq!(p[182], net.layer3().biases[2]);
         assert_eq!(net.with_params(&p).unwrap(), net);
         assert!(matches!(net.with_params(&p[..10]), Err(WeightsError::Shape { found: 10, .. })));
-    }
-
-    #[test]
-    fn encode_clamps_and_wraps() {
-        let s = InputScaling::<f64>::default();
-        let x: [f64; 3] = s.encode(1.0, -0.004, core::f64::consts::FRAC_PI_2);
-        assert_eq!(x, [0.5, -0.5, 0.5]);
-        let x: [f64; 3] = s.encode(100.0, -1.0, -core::f64::consts::PI);
-        assert_eq!(x, [1.0, -1.0, 1.0]);
-        let x: [f64; 4] = s.encode(0.0, 0.0, 0.0);
-        assert_eq!(x, [0.0, 0.0, 0.0, 1.0]);
-        // An angle in [0, 2π) is wrapped into (−π, π].
-        let x: [f64; 3] = s.encode(0.0, 0.0, 1.5 * core::f64::consts::PI);
-        assert!((x[2] + 0.5).abs() < 1e-15);
     }
 
     #[test]
@@ -747,13 +583,5 @@ mod tests {
         assert!(same_bits(&logsig_lanes(specials), &specials.map(logsig)));
         let specials = specials.map(|v| v as f32);
         assert!(same_bits(&logsig_lanes(specials), &specials.map(logsig)));
-    }
-
-    #[test]
-    fn duty_and_threshold_saturate() {
-        assert_eq!(duty(1.5), 1.0);
-        assert_eq!(duty(-0.1), 0.0);
-        assert_eq!(duty(f64::NAN), 0.0);
-        assert_eq!(threshold([0.5, 0.49, f64::NAN]), SwitchState::V1);
     }
 }

@@ -2,7 +2,8 @@
 //! the weights document can record them even in builds without the `train` feature.
 
 use crate::error::WeightsError;
-use crate::mlp::{Accuracy, InitScheme, InputScaling};
+use crate::inputs::InputScaling;
+use crate::mlp::{Accuracy, InitScheme};
 use core::fmt;
 use serde::{Deserialize, Serialize};
 use std::vec::Vec;

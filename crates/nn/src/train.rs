@@ -17,9 +17,9 @@
 //! result is the same bits on every x86-64/AArch64 machine. The element-wise JᵀJ update may be
 //! auto-vectorised, which does not change any rounding.
 
-use crate::mlp::{HIDDEN, InputScaling, Mlp, OUTPUTS, mse};
+use crate::mlp::{HIDDEN, Mlp, OUTPUTS, mse};
 use crate::settings::{EpochReport, LmSettings, StopReason, TrainError, TrainReport};
-use pmsm::math::Real;
+use numerics::Real;
 use std::vec;
 use std::vec::Vec;
 
@@ -238,7 +238,7 @@ fn check_set<const NI: usize>(
 
 /// Trains a fresh net, initialised by `settings.init` from `settings.seed` (see
 /// [`Mlp::init`]), on normalised inputs `train_x` (encoded with `settings.scaling`, e.g. by
-/// [`InputScaling::encode`]) and targets `train_y` (leg states 0/1), with early stopping on
+/// `dtc::dtnc::encode`) and targets `train_y` (leg states 0/1), with early stopping on
 /// `val_x`/`val_y` (may be empty: no validation stop). `progress` sees every epoch, epoch 0 first.
 /// Returns the best-validation network and the full record (spec §7.1).
 pub fn train_lm<const NI: usize>(
@@ -378,12 +378,6 @@ pub fn split_every_nth<const NI: usize>(
         }
     }
     (tx, ty, vx, vy)
-}
-
-/// Encodes raw controller signals into training inputs with `scaling` (spec §7.2): each sample is
-/// (e_T [N·m], e_ψ [Wb], θ_s [rad]). The same function the controller uses at run time.
-pub fn encode_all<const NI: usize>(scaling: &InputScaling<f64>, samples: &[[f64; 3]]) -> Vec<[f64; NI]> {
-    samples.iter().map(|s| scaling.encode(s[0], s[1], s[2])).collect()
 }
 
 #[cfg(test)]

@@ -1,9 +1,10 @@
-//! Integration tests of the DTNC MLP (spec motor-control §7). One binary, modules per topic.
+//! Integration tests of the MLP engine (spec motor-control §7). One binary, modules per topic.
+//! The DTNC use of the net (input encoding, decision rule, a switching-table fit) is tested in
+//! `crates/dtc/tests`.
 #![allow(missing_docs)]
 
 use nn::{Dense, InitScheme, InputScaling, Mlp, OUTPUTS};
-use pmsm::SwitchState;
-use pmsm::math::Real;
+use numerics::Real;
 
 /// A net whose outputs can be computed by hand: only neuron 0 of each hidden layer is driven.
 fn hand_net() -> Mlp<f64, 3> {
@@ -19,60 +20,6 @@ fn hand_net() -> Mlp<f64, 3> {
     }
     l3.biases = [0.0, 0.1, 0.2];
     Mlp::new(l1, l2, l3, InputScaling::default()).unwrap()
-}
-
-#[cfg(feature = "train")]
-/// Sector of spec §3.4 (1..6).
-fn sector(theta: f64) -> usize {
-    let r = pmsm::math::wrap_2pi(theta + core::f64::consts::FRAC_PI_6);
-    ((Real::floor(r / (core::f64::consts::PI / 3.0)) as usize) + 1).clamp(1, 6)
-}
-
-#[cfg(feature = "train")]
-/// Takahashi table of spec §3.5 in `Classic` zero-vector mode with zero-width bands on e_ψ and
-/// ±h_T on e_T: the label function of a switching-table-like data set.
-fn table_label(e_t: f64, e_psi: f64, theta: f64, h_t: f64) -> SwitchState {
-    let c_psi = e_psi > 0.0;
-    let c_t = if e_t >= h_t {
-        1
-    } else if e_t <= -h_t {
-        -1
-    } else {
-        0
-    };
-    let k = sector(theta) as i32 - 1; // 0-based index of V_k
-    let off = match (c_psi, c_t) {
-        (_, 0) => return if c_psi { SwitchState::V7 } else { SwitchState::V0 },
-        (true, 1) => 1,
-        (true, _) => -1,
-        (false, 1) => 2,
-        (false, _) => -2,
-    };
-    SwitchState::ACTIVE[(k + off).rem_euclid(6) as usize]
-}
-
-#[cfg(feature = "train")]
-fn legs(s: SwitchState) -> [f64; 3] {
-    [s.a() as u8 as f64, s.b() as u8 as f64, s.c() as u8 as f64]
-}
-
-#[cfg(feature = "train")]
-/// Grid data set of the table (raw controller signals → labels), encoded with `NI`.
-fn table_data<const NI: usize>(n_t: usize, n_psi: usize, n_th: usize) -> (Vec<[f64; NI]>, Vec<[f64; 3]>) {
-    let s = InputScaling::<f64>::default();
-    let (mut xs, mut ys) = (Vec::new(), Vec::new());
-    for i in 0..n_t {
-        let e_t = -2.0 + 4.0 * (i as f64 + 0.5) / n_t as f64;
-        for j in 0..n_psi {
-            let e_psi = -0.008 + 0.016 * (j as f64 + 0.5) / n_psi as f64;
-            for m in 0..n_th {
-                let th = -core::f64::consts::PI + core::f64::consts::TAU * (m as f64 + 0.5) / n_th as f64;
-                xs.push(s.encode(e_t, e_psi, th));
-                ys.push(legs(table_label(e_t, e_psi, th, s.h_torque_nm)));
-            }
-        }
-    }
-    (xs, ys)
 }
 
 #[cfg(feature = "train")]
@@ -119,17 +66,6 @@ mod forward {
     }
 
     #[test]
-    fn decide_thresholds_at_one_half_and_duties_clamp() {
-        let net = hand_net();
-        // e_T = 0 → x1 = 0 → y = [0.5, 1.1, 1.7]: all legs high (y ≥ 0.5).
-        assert_eq!(net.decide(0.0, 0.0, 0.0), SwitchState::V7);
-        assert_eq!(net.duties(0.0, 0.0, 0.0), [0.5, 1.0, 1.0]);
-        // A large negative e_T saturates x1 at −1: a1₀ = logsig(−1), a2₀ < 0.5 → S_a = 0.
-        let s = net.decide(-100.0, 0.0, 0.0);
-        assert!(!s.a() && s.b() && s.c());
-    }
-
-    #[test]
     fn f32_cast_agrees_with_f64_forward() {
         for enc_seed in 0..4u64 {
             let n3 =
@@ -138,12 +74,11 @@ mod forward {
             let (m3, m4) = (n3.cast::<f32>(), n4.cast::<f32>());
             let mut g = nn::SplitMix64::new(99 + enc_seed);
             for _ in 0..200 {
-                let (e_t, e_psi, th) =
-                    (2.0 * g.next_symmetric(), 0.01 * g.next_symmetric(), 3.0 * g.next_symmetric());
-                let y64 = n3.forward(n3.encode(e_t, e_psi, th));
-                let y32 = m3.forward(m3.encode(e_t as f32, e_psi as f32, th as f32));
-                let z64 = n4.forward(n4.encode(e_t, e_psi, th));
-                let z32 = m4.forward(m4.encode(e_t as f32, e_psi as f32, th as f32));
+                let x = [g.next_symmetric(), g.next_symmetric(), g.next_symmetric(), g.next_symmetric()];
+                let y64 = n3.forward([x[0], x[1], x[2]]);
+                let y32 = m3.forward([x[0] as f32, x[1] as f32, x[2] as f32]);
+                let z64 = n4.forward(x);
+                let z32 = m4.forward(x.map(|v| v as f32));
                 for k in 0..OUTPUTS {
                     assert!((y64[k] - y32[k] as f64).abs() < 1e-5, "raw {k}: {} vs {}", y64[k], y32[k]);
                     assert!((z64[k] - z32[k] as f64).abs() < 1e-5, "sincos {k}: {} vs {}", z64[k], z32[k]);
@@ -187,7 +122,7 @@ mod forward {
         assert_eq!(a, b);
         assert_ne!(a, c);
         // Nguyen–Widrow layer 1: rows of norm 4·0.7·10^(1/4) (inputs already in [−1, 1]).
-        let want = 4.0 * 0.7 * libm::pow(10.0, 0.25);
+        let want = 4.0 * 0.7 * numerics::gateway::pow(10.0, 0.25);
         for row in &a.layer1().weights {
             let n = Real::sqrt(row.iter().map(|w| w * w).sum::<f64>());
             assert!((n - want).abs() < 1e-12, "{n} vs {want}");
@@ -314,7 +249,7 @@ mod document {
 #[cfg(feature = "train")]
 mod train {
     use super::*;
-    use nn::{LmSettings, StopReason, TrainError, TrainingMeta, WeightsDocument};
+    use nn::{LmSettings, StopReason, TrainError};
 
     #[test]
     fn jacobian_matches_central_differences() {
@@ -370,29 +305,6 @@ mod train {
         let other = LmSettings { seed: 4, epochs: 2, ..settings.clone() };
         let (net3, _) = nn::train_lm(&tx, &ty, &vx, &vy, &other, &mut |_| {}).unwrap();
         assert_ne!(net3.content_hash_hex(), net.content_hash_hex());
-    }
-
-    #[test]
-    fn lm_learns_a_switching_table_with_sincos_inputs() {
-        // 4 torque × 2 flux × 30 angle cells of the Takahashi table.
-        let (x, y) = table_data::<4>(4, 2, 30);
-        let (tx, ty, vx, vy) = nn::split_every_nth(&x, &y, 7);
-        let settings = LmSettings { epochs: 30, seed: 1, max_fail: 30, ..LmSettings::default() };
-        let (net, rep) = nn::train_lm(&tx, &ty, &vx, &vy, &settings, &mut |_| {}).unwrap();
-        let acc = nn::accuracy(&net, &tx, &ty);
-        assert_eq!(acc.samples, tx.len() as u64);
-        assert!(acc.bit_accuracy() > 0.95, "bit accuracy {} after {} epochs", acc.bit_accuracy(), rep.epochs);
-        assert!(acc.state_accuracy() > 0.85, "state accuracy {}", acc.state_accuracy());
-        // The weights document records the run and reloads to the same net.
-        let mut summary = rep.summary();
-        summary.train_accuracy = Some(acc);
-        let meta = TrainingMeta::levenberg_marquardt("test-grid-4x2x30", &settings, summary);
-        let text = net.to_json(Some(meta));
-        let doc = WeightsDocument::from_json(&text).unwrap();
-        assert_eq!(doc.to_mlp::<4>().unwrap(), net);
-        let rec = doc.training.unwrap();
-        assert_eq!(rec.settings, Some(settings));
-        assert_eq!(rec.report.unwrap().train_accuracy, Some(acc));
     }
 
     #[test]

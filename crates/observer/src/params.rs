@@ -1,7 +1,7 @@
 //! Observer configuration: the controller's machine model, gains and strategy enums
 //! (spec motor-control §5.2–§5.4).
 
-use pmsm::error::{finite, in_range, non_negative, positive};
+use numerics::validate::{finite, in_range, non_negative, positive};
 use pmsm::{MotorParams, ParamError, Real};
 use serde::{Deserialize, Serialize};
 
@@ -54,11 +54,11 @@ impl<T: Real> ObserverModel<T> {
 
     /// Validates every field: all finite and > 0 (checked in `T`, so an f32 build computes no f64).
     pub fn validate(&self) -> Result<(), ParamError> {
-        positive("observer.model.rs_ohm", self.rs_ohm)?;
-        positive("observer.model.ld_h", self.ld_h)?;
-        positive("observer.model.lq_h", self.lq_h)?;
-        positive("observer.model.flux_pm_wb", self.flux_pm_wb)?;
-        positive("observer.model.pole_pairs", self.pole_pairs)?;
+        positive("observer.model.rs_ohm", "", self.rs_ohm)?;
+        positive("observer.model.ld_h", "", self.ld_h)?;
+        positive("observer.model.lq_h", "", self.lq_h)?;
+        positive("observer.model.flux_pm_wb", "", self.flux_pm_wb)?;
+        positive("observer.model.pole_pairs", "", self.pole_pairs)?;
         Ok(())
     }
 }
@@ -183,15 +183,16 @@ impl<T: Real> MrasParams<T> {
     /// Validates every field; the error names the first offending one. The checks run in `T`.
     pub fn validate(&self) -> Result<(), ParamError> {
         self.model.validate()?;
-        non_negative("observer.kp", self.kp)?;
-        non_negative("observer.ki", self.ki)?;
-        let ts = positive("observer.ts_s", self.ts_s)?;
-        finite("observer.theta_elec0", self.theta_elec0)?;
-        non_negative("observer.speed_filter_tau_s", self.speed_filter_tau_s)?;
-        let w_max = positive("observer.speed_mech_max", self.speed_mech_max)?;
+        non_negative("observer.kp", "", self.kp)?;
+        non_negative("observer.ki", "", self.ki)?;
+        let ts = positive("observer.ts_s", "", self.ts_s)?;
+        finite("observer.theta_elec0", "", self.theta_elec0)?;
+        non_negative("observer.speed_filter_tau_s", "", self.speed_filter_tau_s)?;
+        let w_max = positive("observer.speed_mech_max", "", self.speed_mech_max)?;
         let p = self.model.pole_pairs;
         in_range(
             "observer.speed_elec0",
+            "",
             self.speed_elec0,
             -w_max * p,
             w_max * p,
@@ -200,6 +201,7 @@ impl<T: Real> MrasParams<T> {
         if self.discretisation == Discretisation::ForwardEuler {
             in_range(
                 "observer.speed_mech_max",
+                "",
                 w_max,
                 T::ZERO,
                 euler_speed_elec_bound(&self.model, ts) / p,

@@ -117,7 +117,7 @@ impl Default for InverterParams {
 impl InverterParams {
     /// Validates V_dc > 0.
     pub fn validate(&self) -> Result<(), crate::ParamError> {
-        crate::error::positive("inverter.v_dc_v", self.v_dc_v).map(|_| ())
+        numerics::validate::positive("inverter.v_dc_v", "", self.v_dc_v).map(|_| ())
     }
 }
 

@@ -1,6 +1,7 @@
 //! Motor and shaft parameters (spec motor-control §0 Table 1, §8.1).
 
-use crate::error::{ParamError, in_range, positive};
+use crate::ParamError;
+use numerics::validate::{in_range, non_negative, positive};
 use serde::{Deserialize, Serialize};
 
 /// IPMSM electrical parameters. Defaults: Table 1 with the `table1_reproduce` current limit (94 A).
@@ -61,13 +62,13 @@ impl MotorParams {
 
     /// Validates every field (signs, finiteness, L_q ≥ L_d is *not* required but L_d, L_q > 0 is).
     pub fn validate(&self) -> Result<(), ParamError> {
-        positive("motor.rs_ohm", self.rs_ohm)?;
-        positive("motor.ld_h", self.ld_h)?;
-        positive("motor.lq_h", self.lq_h)?;
-        positive("motor.flux_pm_wb", self.flux_pm_wb)?;
-        in_range("motor.pole_pairs", self.pole_pairs as f64, 1.0, 64.0, "must be an integer in 1..=64")?;
-        positive("motor.i_max_a", self.i_max_a)?;
-        positive("motor.v_sn_v", self.v_sn_v)?;
+        positive("motor.rs_ohm", "", self.rs_ohm)?;
+        positive("motor.ld_h", "", self.ld_h)?;
+        positive("motor.lq_h", "", self.lq_h)?;
+        positive("motor.flux_pm_wb", "", self.flux_pm_wb)?;
+        in_range("motor.pole_pairs", "", self.pole_pairs as f64, 1.0, 64.0, "must be an integer in 1..=64")?;
+        positive("motor.i_max_a", "", self.i_max_a)?;
+        positive("motor.v_sn_v", "", self.v_sn_v)?;
         Ok(())
     }
 
@@ -114,8 +115,8 @@ impl Default for MechParams {
 impl MechParams {
     /// Validates: J > 0, f ≥ 0.
     pub fn validate(&self) -> Result<(), ParamError> {
-        positive("mechanics.inertia_kgm2", self.inertia_kgm2)?;
-        crate::error::non_negative("mechanics.friction_nms", self.friction_nms)?;
+        positive("mechanics.inertia_kgm2", "", self.inertia_kgm2)?;
+        non_negative("mechanics.friction_nms", "", self.friction_nms)?;
         Ok(())
     }
 }

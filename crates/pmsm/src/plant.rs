@@ -5,10 +5,10 @@
 //! from **one** voltage source (spec §2.3): each integrates its own dq model with its own angle and
 //! the inverter current is the sum of their αβ currents.
 
+use crate::OdeState;
 use crate::frames::{AlphaBeta, Dq};
 use crate::math::{Real, wrap_2pi};
 use crate::params::{MechParams, MotorParams};
-use crate::rk4::OdeState;
 
 /// Plant state of one machine.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -159,7 +159,7 @@ pub struct MachineOutputs {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::rk4::rk4_step;
+    use crate::rk4_step;
 
     fn m() -> Machine {
         Machine::new(MotorParams::default(), MechParams::default()).unwrap()

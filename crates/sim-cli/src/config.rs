@@ -268,16 +268,16 @@ pub struct Test1Config {
 
 /// Checks a value is finite and > 0.
 pub(crate) fn positive(field: &str, v: f64) -> Result<()> {
-    if v.is_finite() && v > 0.0 {
-        Ok(())
-    } else {
-        Err(config_err(field, format!("must be a finite number > 0 (got {v})")))
-    }
+    numerics::positive("", "", v)
+        .map(|_| ())
+        .map_err(|e| config_err(field, format!("{} (got {v})", e.expected)))
 }
 
 /// Checks a value is finite.
 pub(crate) fn finite(field: &str, v: f64) -> Result<()> {
-    if v.is_finite() { Ok(()) } else { Err(config_err(field, format!("must be finite (got {v})"))) }
+    numerics::finite("", "", v)
+        .map(|_| ())
+        .map_err(|_| config_err(field, format!("must be finite (got {v})")))
 }
 
 impl ControlConfig {

@@ -4,6 +4,7 @@
 use crate::config::{DtncModel, Test1Config};
 use crate::dataset::{self, Dataset, DatasetSpec};
 use crate::error::{EngineError, Result};
+use dtc::dtnc::DtncNet;
 use nn::{AnyMlp, EpochReport, InputScaling, LmSettings, Mlp, TrainReport, TrainingMeta};
 use serde::Serialize;
 
@@ -64,7 +65,7 @@ fn fit<const NI: usize>(
     settings: &LmSettings,
     progress: &mut dyn FnMut(&EpochReport),
 ) -> Result<Fit<NI>> {
-    let x: Vec<[f64; NI]> = nn::train::encode_all(&settings.scaling, &ds.inputs);
+    let x: Vec<[f64; NI]> = dtc::dtnc::encode_all(&settings.scaling, &ds.inputs);
     let (tx, ty, vx, vy) = nn::train::split_every_nth(&x, &ds.labels, 7);
     // Raw (unencoded) validation inputs, for the near-±π accuracy.
     let raw_val: Vec<[f64; 3]> =

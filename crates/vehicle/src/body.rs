@@ -1,9 +1,9 @@
 //! Vehicle body: longitudinal, lateral and yaw dynamics and the ground-frame pose (spec vehicle §1,
 //! corrected Eq. 39-42).
 
-use crate::math;
 use crate::params::Params;
 use crate::resistance::{aero_drag, grade_force};
+use numerics::gateway as math;
 
 /// Wheel-frame tyre force (F_x, F_y) [N] turned into the body frame through the wheel angle, given as
 /// `sin_cos_delta` = (sin δ_i, cos δ_i) (spec vehicle §1):

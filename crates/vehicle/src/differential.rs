@@ -5,8 +5,8 @@
 //! reference per side**, referred to the rear axle (Decision 3). References are wheel speeds in
 //! mechanical rad/s; the motor's reference is G·Ω* ([`Params::motor_speed_mech`]).
 
-use crate::math;
 use crate::params::Params;
+use numerics::gateway as math;
 use serde::{Deserialize, Serialize};
 
 /// Yaw-rate model of the ED (spec vehicle §5.2).

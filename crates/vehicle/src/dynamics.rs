@@ -3,12 +3,12 @@
 
 use crate::body::{self, BodyForces};
 use crate::load_transfer::lag_rate;
-use crate::math;
 use crate::params::{Kinematics, Params, is_front, side_sign};
 use crate::resistance::grade_force;
 use crate::state::{Energy, Inputs, State};
 use crate::tyre::{LongitudinalTyre, friction_circle, lateral_force, longitudinal_force};
 use crate::wheel::{ContactVelocity, contact_velocity, slip_angles, slip_ratio};
+use numerics::gateway as math;
 
 /// Power terms of the energy balance [W] (spec vehicle §6.5 #10); they are the derivatives of
 /// [`Energy`]. Along the exact solution dE_kin/dt = drive − slip − drag − rolling − friction − grade.

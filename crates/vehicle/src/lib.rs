@@ -13,7 +13,7 @@
 //! * [`differential`]: §5.2 electric differential, per-side speed references;
 //! * [`scenario`]: §6.2/§6.3 Test 2 timelines, §6.5 sanity values, §8 anchor;
 //! * [`dynamics`]: the right-hand side [`rhs`] and its [`Diagnostics`];
-//! * [`integrate`]: vehicle-only RK4 (§7).
+//! * [`integrate`]: vehicle-only RK4 (§7), the classic RK4 of [`numerics::ode`].
 //!
 //! ## Coupling to the motors (spec vehicle §2.1, §7, Decision 7)
 //! The wheel speed `State::wheel_speed[i]` is the **only** copy of the mechanical speed: motor i turns
@@ -41,7 +41,8 @@
 //! ```
 //!
 //! `#![no_std]`, no heap; the `std` feature only forwards to serde. All transcendental functions go
-//! through [`math`] (libm), so runs are bit-identical across platforms.
+//! through [`numerics::gateway`] (libm), so runs are bit-identical across platforms; parameter
+//! errors are [`numerics::validate::ParamError`] (re-exported as [`ParamError`]).
 #![no_std]
 #![warn(missing_docs)]
 
@@ -51,10 +52,8 @@ extern crate std;
 pub mod body;
 pub mod differential;
 pub mod dynamics;
-pub mod error;
 pub mod integrate;
 pub mod load_transfer;
-pub mod math;
 pub mod params;
 pub mod resistance;
 pub mod scenario;
@@ -65,8 +64,8 @@ pub mod wheel;
 
 pub use differential::{EdMode, SideRefs, side_refs};
 pub use dynamics::{Diagnostics, Powers, RhsContext, derivative_with, rhs, rhs_with};
-pub use error::ParamError;
 pub use integrate::{rk4_step, rk4_step_with};
+pub use numerics::validate::ParamError;
 pub use params::{Kinematics, Params};
 pub use scenario::Scenario;
 pub use state::{Energy, Inputs, State};

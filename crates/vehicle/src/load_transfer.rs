@@ -3,8 +3,8 @@
 //! The transfer uses two lagged ground-force accelerations â_x, â_y (states of
 //! [`crate::State`]), dâ/dt = (a_g − â)/τ_lt, which breaks the algebraic loop a ↔ F_z.
 
-use crate::math;
 use crate::params::{Params, is_front, side_sign};
+use numerics::gateway as math;
 
 /// Normal loads F_z,i in code order [N] for the lagged accelerations `ax_f`, `ay_f` [m/s²] (spec
 /// vehicle §3.4):

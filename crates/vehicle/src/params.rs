@@ -4,9 +4,10 @@
 //! A plain serde struct (`deny_unknown_fields`, missing fields take the [`Params::paper`] value), so a
 //! TOML table such as `[vehicle] mass_kg = 1600.0` overrides only what it names.
 
-use crate::error::{ParamError, in_range, non_negative, positive};
+use crate::ParamError;
 use crate::steering::SteeringGeometry;
 use crate::tyre::LongitudinalTyre;
+use numerics::validate::{in_range, non_negative, positive};
 use serde::{Deserialize, Serialize};
 
 /// Kinematic fidelity of the tyre/body coupling (spec vehicle §8).
@@ -293,7 +294,7 @@ mod tests {
         assert!((p.wheel_spin_inertia_kgm2() - 1.304).abs() < 1e-12);
         assert!((p.wheelbase_m() - 2.525).abs() < 1e-12);
         assert!((p.understeer_gradient() - 5.173e-3).abs() < 1e-6);
-        let ch = libm::sqrt(p.wheelbase_m() / p.understeer_gradient());
+        let ch = numerics::gateway::sqrt(p.wheelbase_m() / p.understeer_gradient());
         assert!((ch - 22.1).abs() < 0.05, "characteristic speed {ch}");
     }
 

@@ -1,8 +1,8 @@
 //! Driving resistances (spec vehicle §4): aerodynamic drag, rolling-resistance moment, grade.
 
 use crate::load_transfer::normal_loads;
-use crate::math;
 use crate::params::Params;
+use numerics::gateway as math;
 
 /// Aerodynamic drag F_aero = ½ ρ S_f C_d v_x|v_x| [N] on the body x axis at the CG, for the
 /// longitudinal speed `vx` [m/s] (spec vehicle §4). 1.22 N at 2 m/s, 122.4 N at 20 m/s.

@@ -1,7 +1,7 @@
 //! The vehicle's ODE state and inputs (spec vehicle §1, §2.1, §3.4, §6.5 #10, §7).
 
-use crate::math;
 use crate::params::Params;
+use numerics::gateway as math;
 use serde::{Deserialize, Serialize};
 
 /// Energy accumulators [J], integrated as ODE states in the same RK4 (spec vehicle §6.5 #10).

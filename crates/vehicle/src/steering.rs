@@ -3,8 +3,8 @@
 //! The driver input δ is the bicycle-equivalent road-wheel angle [rad], δ > 0 steering left (ISO
 //! 8855, §0.1). Only the front wheels (code 0 = front right, 2 = front left) steer.
 
-use crate::math;
 use crate::params::Params;
+use numerics::gateway as math;
 use serde::{Deserialize, Serialize};
 
 /// Front steering geometry (spec vehicle §5.1).

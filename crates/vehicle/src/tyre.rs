@@ -4,8 +4,8 @@
 //! Forces are in the wheel's own frame: F_x along the wheel heading (+ traction), F_y to the
 //! wheel's left (spec vehicle §0.1).
 
-use crate::math;
 use crate::params::Params;
+use numerics::gateway as math;
 use serde::{Deserialize, Serialize};
 
 /// Longitudinal tyre law (spec vehicle §3.1, Decision 4).

@@ -4,8 +4,8 @@
 //! motor turns at G·Ω_i (Decision 7). The wheel+rotor spin inertia J_i = J_w + G²J_m and the motor's
 //! viscous friction G²f_vΩ are owned by this crate ([`spin_acceleration`]).
 
-use crate::math;
 use crate::params::{Kinematics, Params};
+use numerics::gateway as math;
 
 /// Velocity of a wheel's contact point in the wheel frame (spec vehicle §2.2) [m/s].
 #[derive(Clone, Copy, Debug, Default, PartialEq)]

@@ -11,7 +11,7 @@ fn normal_loads_sum_to_weight_at_every_step() {
     // And on a grade, with a hard launch (loads move a lot).
     let p = Params { grade_rad: 0.05, ..Params::paper() };
     let mut s = State::at_rest();
-    let mg = p.mass_kg * p.gravity_mps2 * vehicle::math::cos(p.grade_rad);
+    let mg = p.mass_kg * p.gravity_mps2 * numerics::gateway::cos(p.grade_rad);
     for _ in 0..20_000 {
         let inp = Inputs::from_steering(&p, 0.03, [p.motor_torque_max_nm; 4]);
         let fz = rhs(&p, &s, &inp).1.fz_n;
@@ -58,7 +58,7 @@ fn energy_balance_closes_with_grade_burckhardt_and_saturation() {
     let start = s;
     let mut max_rho = 0.0f64;
     for k in 0..30_000u32 {
-        let delta = 0.15 * vehicle::math::sin(k as f64 * H * 2.0);
+        let delta = 0.15 * numerics::gateway::sin(k as f64 * H * 2.0);
         let inp = Inputs::from_steering(&p, delta, [60.0, 60.0, 40.0, 40.0]);
         max_rho = max_rho.max(rhs(&p, &s, &inp).1.friction_use.iter().cloned().fold(0.0, f64::max));
         s = rk4_step(&p, &s, &inp, H);

@@ -82,7 +82,7 @@ pub fn run_scenario(p: &Params, sc: &Scenario, duration: f64) -> Run {
     }
     let n = (duration / H).round() as u64;
     let mut samples = Vec::with_capacity((duration * 1000.0) as usize + 1);
-    let mg = p.mass_kg * p.gravity_mps2 * vehicle::math::cos(p.grade_rad);
+    let mg = p.mass_kg * p.gravity_mps2 * numerics::gateway::cos(p.grade_rad);
     let mut max_fz = 0.0f64;
     for k in 0..=n {
         let delta = sc.steering(k, H_NS);

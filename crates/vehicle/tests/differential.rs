@@ -1,8 +1,9 @@
 //! Electric differential against the kinematic formulas (spec vehicle §5.2, §5.3).
 
+use numerics::gateway as math;
 use vehicle::differential::{EdMode, effective_wheelbase_m, side_refs, wheel_refs};
 use vehicle::wheel::contact_velocity;
-use vehicle::{Params, SteeringGeometry, math};
+use vehicle::{Params, SteeringGeometry};
 
 #[test]
 fn side_ratio_is_the_kinematic_formula() {

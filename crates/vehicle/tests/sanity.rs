@@ -139,8 +139,8 @@ fn s6_s7_s8_test2_hs_hold() {
     let delta: [f64; 4] = vehicle::steering::wheel_angles_for(&run.p, -0.02);
     // Axle lateral force in the body frame.
     let fyb = |i: usize| {
-        mean(run, t0, t1, |s| s.d.fx_n[i] * vehicle::math::sin(delta[i]))
-            + fy[i] * vehicle::math::cos(delta[i])
+        mean(run, t0, t1, |s| s.d.fx_n[i] * numerics::gateway::sin(delta[i]))
+            + fy[i] * numerics::gateway::cos(delta[i])
     };
     let front = fyb(0) + fyb(2);
     let rear = fyb(1) + fyb(3);

@@ -45,7 +45,7 @@ fn friction_circle_saturates_and_keeps_direction() {
 }
 
 fn libm_hypot(a: f64, b: f64) -> f64 {
-    vehicle::math::sqrt(a * a + b * b)
+    numerics::gateway::sqrt(a * a + b * b)
 }
 
 #[test]

@@ -1,13 +1,16 @@
-//! The one place where this crate evaluates transcendental functions.
+//! The one place where transcendental functions are evaluated in f64.
 //!
-//! Every `sin`, `cos`, `atan`, `tanh`, `sqrt`, `exp` of the vehicle model goes through the pure-Rust
-//! `libm` crate, so a run gives the same bits on any machine (spec vehicle, Decision 5).
-//! `clippy.toml` forbids the inherent `f64` methods everywhere else. All functions take and return
-//! plain `f64` (the vehicle model is a simulator-side crate, f64 only).
+//! Every `sin`, `cos`, `atan`, `tanh`, `sqrt`, `exp`, `pow` of the project goes through the
+//! pure-Rust `libm` crate, so a run gives the same bits on any machine and on the microcontroller
+//! (spec motor-control "Decisions" and spec vehicle Decision 5: bit-exact everywhere). The f64
+//! implementation of [`crate::Real`] calls these functions too; `clippy.toml` forbids the inherent
+//! `f64` methods everywhere else. Angles are in rad.
 //!
 //! [`sin`], [`sin_cos`], [`sin4`] and [`atan4`] use `fastlibm`, which performs libm's own
 //! operations in line (and, for the four-wheel versions, lane-wise) and so returns libm's bits
-//! exactly, only faster.
+//! exactly, only faster; [`exp_lanes`] likewise for any number of lanes.
+
+use crate::Real;
 
 /// sin x (x in rad) (= `libm::sin` bit for bit, via `fastlibm`; spec vehicle Decision 5).
 #[inline]
@@ -81,7 +84,7 @@ pub fn tanh4(x: [f64; 4]) -> [f64; 4] {
     }
 }
 
-/// √x (libm; spec vehicle Decision 5).
+/// √x (libm, IEEE-exact; spec vehicle Decision 5).
 #[inline]
 pub fn sqrt(x: f64) -> f64 {
     libm::sqrt(x)
@@ -93,28 +96,41 @@ pub fn exp(x: f64) -> f64 {
     libm::exp(x)
 }
 
+/// eˣ of every lane, lane i = [`exp`]`(x[i])` bit for bit (`fastlibm` lanes).
+#[inline]
+pub fn exp_lanes<const N: usize>(x: [f64; N]) -> [f64; N] {
+    fastlibm::exp::exp_lanes(x)
+}
+
+/// xʸ (libm `pow`; used by the Nguyen–Widrow initialisation of spec motor-control §7.1).
+#[inline]
+pub fn pow(x: f64, y: f64) -> f64 {
+    libm::pow(x, y)
+}
+
+/// ⌊x⌋ (libm).
+#[inline]
+pub fn floor(x: f64) -> f64 {
+    libm::floor(x)
+}
+
 /// |x| (libm; spec vehicle Decision 5).
 #[inline]
 pub fn abs(x: f64) -> f64 {
     libm::fabs(x)
 }
 
-/// The larger of two values, a plain comparison (the documented max() of spec vehicle §2.3, §7).
+/// The larger of two values, a plain comparison (the documented max() of spec vehicle §2.3, §7;
+/// [`Real::max`]).
 #[inline]
 pub fn max(a: f64, b: f64) -> f64 {
-    if a > b { a } else { b }
+    Real::max(a, b)
 }
 
-/// sign(x) with sign(0) = 0 (Burckhardt sgn κ, spec vehicle §3.1).
+/// sign(x) with sign(0) = 0 (Burckhardt sgn κ, spec vehicle §3.1; [`Real::signum0`]).
 #[inline]
 pub fn signum0(x: f64) -> f64 {
-    if x > 0.0 {
-        1.0
-    } else if x < 0.0 {
-        -1.0
-    } else {
-        0.0
-    }
+    Real::signum0(x)
 }
 
 #[cfg(test)]
@@ -136,6 +152,8 @@ mod tests {
         assert_eq!(max(1.0, -2.0), 1.0);
         assert_eq!(sqrt(4.0), 2.0);
         assert_eq!(atan2(1.0, 0.0), core::f64::consts::FRAC_PI_2);
+        assert_eq!(pow(8.0, 1.0 / 3.0), 2.0);
+        assert_eq!(floor(-0.5), -1.0);
     }
 
     /// The fastlibm-backed functions give libm's bits (fastlibm's own tests cover millions of

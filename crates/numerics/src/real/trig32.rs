@@ -2,7 +2,7 @@
 //!
 //! libm's `sinf`/`cosf`/`sincosf` evaluate their kernels in double precision, which on a Cortex-M4F
 //! (single-precision FPU only) links the soft-float double routines into the controller step. The
-//! `f32` implementation of [`crate::math::Real`] uses this module instead: every operation is an
+//! `f32` implementation of [`crate::Real`] uses this module instead: every operation is an
 //! f32 IEEE-754 operation, so the result is the same bits on every machine (the reason the project
 //! routes its transcendental functions through one pure-software place), and nothing wider than
 //! f32 is ever computed.
