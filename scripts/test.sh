@@ -18,7 +18,7 @@ cargo clippy --workspace --all-targets -- -D warnings
 
 step "no_std build for thumbv7em-none-eabihf"
 NOSTD_CRATES=()
-for c in fastlibm pmsm dtc observer nn vehicle; do
+for c in fastlibm numerics pmsm dtc observer nn vehicle; do
   [ -d "crates/$c" ] && NOSTD_CRATES+=(-p "$c")
 done
 if rustup target list --installed 2>/dev/null | grep -q '^thumbv7em-none-eabihf$' \
