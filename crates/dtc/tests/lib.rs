@@ -74,21 +74,16 @@ mod mtpa_reference {
 /// The DTNC use of the MLP engine (spec motor-control §7): input encoding, decision rule, duties,
 /// and a Levenberg–Marquardt fit of the switching table.
 mod dtnc {
+    use dtc::ZeroVectorMode;
     use dtc::dtnc::{DtncNet, encode};
+    use dtc::sector::sector;
+    use dtc::switching_table::select;
     use nn::{Dense, InputScaling, LmSettings, Mlp, TrainingMeta, WeightsDocument};
     use pmsm::SwitchState;
-    use pmsm::math::{Real, wrap_2pi};
 
-    /// Sector of spec §3.4 (1..6).
-    fn sector(theta: f64) -> usize {
-        let r = wrap_2pi(theta + core::f64::consts::FRAC_PI_6);
-        ((Real::floor(r / (core::f64::consts::PI / 3.0)) as usize) + 1).clamp(1, 6)
-    }
-
-    /// Takahashi table of spec §3.5 in `Classic` zero-vector mode with zero-width bands on e_ψ and
-    /// ±h_T on e_T: the label function of a switching-table-like data set.
+    /// The Takahashi table of spec §3.5 in `Classic` zero-vector mode with zero-width bands on e_ψ
+    /// and ±h_T on e_T: the label function of a switching-table-like data set.
     fn table_label(e_t: f64, e_psi: f64, theta: f64, h_t: f64) -> SwitchState {
-        let c_psi = e_psi > 0.0;
         let c_t = if e_t >= h_t {
             1
         } else if e_t <= -h_t {
@@ -96,15 +91,7 @@ mod dtnc {
         } else {
             0
         };
-        let k = sector(theta) as i32 - 1; // 0-based index of V_k
-        let off = match (c_psi, c_t) {
-            (_, 0) => return if c_psi { SwitchState::V7 } else { SwitchState::V0 },
-            (true, 1) => 1,
-            (true, _) => -1,
-            (false, 1) => 2,
-            (false, _) => -2,
-        };
-        SwitchState::ACTIVE[(k + off).rem_euclid(6) as usize]
+        select(u8::from(e_psi > 0.0), c_t, sector(theta), SwitchState::V0, ZeroVectorMode::Classic)
     }
 
     fn legs(s: SwitchState) -> [f64; 3] {

@@ -16,6 +16,17 @@
 //! with sequential sums. No BLAS, no threads, no FMA (Rust never contracts `a * b + c`), so the
 //! result is the same bits on every x86-64/AArch64 machine. The element-wise JᵀJ update may be
 //! auto-vectorised, which does not change any rounding.
+//!
+//! Why not nalgebra's Cholesky (tried with nalgebra 0.35, `Cholesky::new` + `solve_mut` on a
+//! `DMatrix`): its factorisation (left-looking, column axpy updates, so every L_ij subtracts the
+//! products L_ik·L_jk in k order) and its forward substitution perform exactly the operations of
+//! the loops below and give the same bits, but its back substitution Lᵀ Δw = z forms each
+//! Σ_k L_ki Δw_k with `dotc`, which accumulates in eight interleaved partial sums (k mod 8) added
+//! at the end, and subtracts that sum once, where the loops below subtract each product in turn.
+//! The steps then differ in the last bits (444 of 549 components on a random 183-parameter
+//! system, relative difference ≤ 1.1·10⁻¹⁴), and a full retraining no longer reproduces the
+//! committed networks (`models/dtnc-raw.json`: weights differ from the 9th digit on, content hash
+//! 99b35620… instead of 9eb84ee8…).
 
 use crate::mlp::{HIDDEN, Mlp, OUTPUTS, mse};
 use crate::settings::{EpochReport, LmSettings, StopReason, TrainError, TrainReport};

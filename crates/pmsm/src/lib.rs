@@ -25,7 +25,7 @@ pub mod plant;
 pub use frames::{Abc, AlphaBeta, Dq};
 pub use inverter::{InverterParams, SwitchState};
 pub use math::Real;
-pub use numerics::ode::{OdeState, rk4_step};
+pub use numerics::ode::{OdeState, rk4_step, rk4_step_from_k1};
 pub use numerics::validate::ParamError;
 pub use params::{MechParams, MotorParams};
 pub use plant::{Machine, MachineOutputs, MachineState};
