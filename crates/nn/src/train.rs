@@ -16,10 +16,21 @@
 //! with sequential sums. No BLAS, no threads, no FMA (Rust never contracts `a * b + c`), so the
 //! result is the same bits on every x86-64/AArch64 machine. The element-wise JᵀJ update may be
 //! auto-vectorised, which does not change any rounding.
+//!
+//! Why not nalgebra's Cholesky (tried with nalgebra 0.35, `Cholesky::new` + `solve_mut` on a
+//! `DMatrix`): its factorisation (left-looking, column axpy updates, so every L_ij subtracts the
+//! products L_ik·L_jk in k order) and its forward substitution perform exactly the operations of
+//! the loops below and give the same bits, but its back substitution Lᵀ Δw = z forms each
+//! Σ_k L_ki Δw_k with `dotc`, which accumulates in eight interleaved partial sums (k mod 8) added
+//! at the end, and subtracts that sum once, where the loops below subtract each product in turn.
+//! The steps then differ in the last bits (444 of 549 components on a random 183-parameter
+//! system, relative difference ≤ 1.1·10⁻¹⁴), and a full retraining no longer reproduces the
+//! committed networks (`models/dtnc-raw.json`: weights differ from the 9th digit on, content hash
+//! 99b35620… instead of 9eb84ee8…).
 
-use crate::mlp::{HIDDEN, InputScaling, Mlp, OUTPUTS, mse};
+use crate::mlp::{HIDDEN, Mlp, OUTPUTS, mse};
 use crate::settings::{EpochReport, LmSettings, StopReason, TrainError, TrainReport};
-use pmsm::math::Real;
+use numerics::Real;
 use std::vec;
 use std::vec::Vec;
 
@@ -238,7 +249,7 @@ fn check_set<const NI: usize>(
 
 /// Trains a fresh net, initialised by `settings.init` from `settings.seed` (see
 /// [`Mlp::init`]), on normalised inputs `train_x` (encoded with `settings.scaling`, e.g. by
-/// [`InputScaling::encode`]) and targets `train_y` (leg states 0/1), with early stopping on
+/// `dtc::dtnc::encode`) and targets `train_y` (leg states 0/1), with early stopping on
 /// `val_x`/`val_y` (may be empty: no validation stop). `progress` sees every epoch, epoch 0 first.
 /// Returns the best-validation network and the full record (spec §7.1).
 pub fn train_lm<const NI: usize>(
@@ -378,12 +389,6 @@ pub fn split_every_nth<const NI: usize>(
         }
     }
     (tx, ty, vx, vy)
-}
-
-/// Encodes raw controller signals into training inputs with `scaling` (spec §7.2): each sample is
-/// (e_T [N·m], e_ψ [Wb], θ_s [rad]). The same function the controller uses at run time.
-pub fn encode_all<const NI: usize>(scaling: &InputScaling<f64>, samples: &[[f64; 3]]) -> Vec<[f64; NI]> {
-    samples.iter().map(|s| scaling.encode(s[0], s[1], s[2])).collect()
 }
 
 #[cfg(test)]

@@ -1,18 +1,18 @@
 //! Observer configuration: gains and strategy enums, on the controllers' [`MotorModel`]
 //! (spec motor-control §5.2–§5.4).
 
-use pmsm::error::{finite, in_range, non_negative, positive};
+use numerics::validate::{finite, in_range, non_negative, positive};
 use pmsm::{MotorModel, MotorParams, ParamError, Real};
 use serde::{Deserialize, Serialize};
 
 /// Validates the observer's machine model: all finite and > 0 (checked in `T`, so an f32 build
 /// computes no f64); errors name `observer.model.*`.
 fn validate_model<T: Real>(m: &MotorModel<T>) -> Result<(), ParamError> {
-    positive("observer.model.rs_ohm", m.rs_ohm)?;
-    positive("observer.model.ld_h", m.ld_h)?;
-    positive("observer.model.lq_h", m.lq_h)?;
-    positive("observer.model.flux_pm_wb", m.flux_pm_wb)?;
-    positive("observer.model.pole_pairs", m.pole_pairs)?;
+    positive("observer.model.rs_ohm", "", m.rs_ohm)?;
+    positive("observer.model.ld_h", "", m.ld_h)?;
+    positive("observer.model.lq_h", "", m.lq_h)?;
+    positive("observer.model.flux_pm_wb", "", m.flux_pm_wb)?;
+    positive("observer.model.pole_pairs", "", m.pole_pairs)?;
     Ok(())
 }
 
@@ -136,15 +136,16 @@ impl<T: Real> MrasParams<T> {
     /// Validates every field; the error names the first offending one. The checks run in `T`.
     pub fn validate(&self) -> Result<(), ParamError> {
         validate_model(&self.model)?;
-        non_negative("observer.kp", self.kp)?;
-        non_negative("observer.ki", self.ki)?;
-        let ts = positive("observer.ts_s", self.ts_s)?;
-        finite("observer.theta_elec0", self.theta_elec0)?;
-        non_negative("observer.speed_filter_tau_s", self.speed_filter_tau_s)?;
-        let w_max = positive("observer.speed_mech_max", self.speed_mech_max)?;
+        non_negative("observer.kp", "", self.kp)?;
+        non_negative("observer.ki", "", self.ki)?;
+        let ts = positive("observer.ts_s", "", self.ts_s)?;
+        finite("observer.theta_elec0", "", self.theta_elec0)?;
+        non_negative("observer.speed_filter_tau_s", "", self.speed_filter_tau_s)?;
+        let w_max = positive("observer.speed_mech_max", "", self.speed_mech_max)?;
         let p = self.model.pole_pairs;
         in_range(
             "observer.speed_elec0",
+            "",
             self.speed_elec0,
             -w_max * p,
             w_max * p,
@@ -153,6 +154,7 @@ impl<T: Real> MrasParams<T> {
         if self.discretisation == Discretisation::ForwardEuler {
             in_range(
                 "observer.speed_mech_max",
+                "",
                 w_max,
                 T::ZERO,
                 euler_speed_elec_bound(&self.model, ts) / p,

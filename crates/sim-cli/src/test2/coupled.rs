@@ -129,7 +129,9 @@ fn motors_rhs(
 }
 
 /// One classical RK4 step of the coupled state (motor-control §1.4, vehicle §7) from the first
-/// stage's derivative `k1` (evaluated by the caller, with or without diagnostics).
+/// stage's derivative `k1` (evaluated by the caller, with or without diagnostics): the project's
+/// one RK4, [`numerics::rk4_step_from_k1`], over the derivative-only right-hand side (the system
+/// is autonomous within a step: voltages and wheel angles are held).
 #[inline]
 pub(super) fn rk4_coupled(
     m: &Machine,
@@ -139,9 +141,5 @@ pub(super) fn rk4_coupled(
     h: f64,
     v_side: &[AlphaBeta<f64>; 2],
 ) -> CoupledState {
-    let k2 = coupled_derivative(m, ctx, &x.axpy(0.5 * h, k1), v_side);
-    let k3 = coupled_derivative(m, ctx, &x.axpy(0.5 * h, &k2), v_side);
-    let k4 = coupled_derivative(m, ctx, &x.axpy(h, &k3), v_side);
-    let (h6, h3) = (h / 6.0, h / 3.0);
-    x.axpy(h6, k1).axpy(h3, &k2).axpy(h3, &k3).axpy(h6, &k4)
+    pmsm::rk4_step_from_k1(x, 0.0, h, k1, |_, s| coupled_derivative(m, ctx, s, v_side))
 }
