@@ -80,6 +80,18 @@ impl Default for ObserverConfig {
 }
 
 impl ObserverConfig {
+    /// Validates the gains and the speed bound (the rest is checked by the observer itself when
+    /// it is built), naming the field.
+    pub fn validate(&self) -> Result<()> {
+        if !(self.kp.is_finite() && self.kp >= 0.0) {
+            return Err(config_err("observer.kp", "must be finite and >= 0"));
+        }
+        if !(self.ki.is_finite() && self.ki >= 0.0) {
+            return Err(config_err("observer.ki", "must be finite and >= 0"));
+        }
+        positive("observer.speed_mech_max", self.speed_mech_max)
+    }
+
     /// The observer parameters for a controller model, period and initial angle.
     pub fn params(&self, model: &MotorParams, ts: f64, theta_elec0: f64) -> observer::MrasParams<f64> {
         observer::MrasParams {
@@ -339,14 +351,7 @@ impl Test1Config {
                 return Err(config_err(name, format!("must satisfy 0 <= t0 < t1 <= t_end_s (got {w:?})")));
             }
         }
-        let o = &self.observer;
-        if !(o.kp.is_finite() && o.kp >= 0.0) {
-            return Err(config_err("observer.kp", "must be finite and >= 0"));
-        }
-        if !(o.ki.is_finite() && o.ki >= 0.0) {
-            return Err(config_err("observer.ki", "must be finite and >= 0"));
-        }
-        positive("observer.speed_mech_max", o.speed_mech_max)?;
+        self.observer.validate()?;
         let n = self.sensors.current_noise_std_a;
         if !(n.is_finite() && n >= 0.0) {
             return Err(config_err(

@@ -97,7 +97,12 @@ impl std::error::Error for EngineError {
 
 impl From<pmsm::ParamError> for EngineError {
     fn from(e: pmsm::ParamError) -> Self {
-        Self::Config { field: e.field.to_string(), message: format!("{} (got {})", e.expected, e.value) }
+        let message = if e.unit.is_empty() {
+            format!("{} (got {})", e.expected, e.value)
+        } else {
+            format!("{} [{}] (got {})", e.expected, e.unit, e.value)
+        };
+        Self::Config { field: e.field.to_string(), message }
     }
 }
 

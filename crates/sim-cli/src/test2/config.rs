@@ -220,17 +220,8 @@ impl Test2Config {
         if self.control.controller != ControllerKind::Dtc {
             return Err(config_err("control.controller", "Test 2 supports only `dtc`"));
         }
-        self.vehicle
-            .validate()
-            .map_err(|e| config_err(e.field, format!("{} [{}] (got {})", e.expected, e.unit, e.value)))?;
-        let o = &self.observer;
-        if !(o.kp.is_finite() && o.kp >= 0.0) {
-            return Err(config_err("observer.kp", "must be finite and >= 0"));
-        }
-        if !(o.ki.is_finite() && o.ki >= 0.0) {
-            return Err(config_err("observer.ki", "must be finite and >= 0"));
-        }
-        positive("observer.speed_mech_max", o.speed_mech_max)?;
+        self.vehicle.validate()?;
+        self.observer.validate()?;
         let s = &self.scenario;
         positive("scenario.t_end_s", s.t_end_s)?;
         if s.t_end_s > 1000.0 {
