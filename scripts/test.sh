@@ -44,6 +44,9 @@ if [ -f crates/py/pyproject.toml ]; then
   .venv/bin/maturin build --release -m crates/py/Cargo.toml --out target/wheels
   .venv/bin/python -m pip install --quiet --force-reinstall --no-deps target/wheels/evtraction_rs-*.whl
   .venv/bin/python -m pytest -q crates/py/tests
+
+  step "python: walk-through (short horizons and training)"
+  .venv/bin/python examples/walkthrough.py --quick --render target/walkthrough/WALKTHROUGH.md
 fi
 
 step "done"

@@ -59,6 +59,11 @@ pub(crate) fn signal_map<'py>(
 ///     digest (str): sha256 (hex) of the full-resolution trace — equal to the CLI's
 ///         ``trace_sha256`` for the same config.
 ///     rows_total (int): number of full-resolution rows hashed into the digest.
+///     config (str): the effective config as TOML (every field, defaults filled in); the CLI
+///         writes it as ``config.toml``, and running it again gives the same ``digest``.
+///     metadata (dict[str, str]): what the run records about itself, as in the MCAP Metadata
+///         record ``evtraction``: ``scenario``, ``config``, ``engine_version``, ``git_commit``,
+///         ``trace_sha256``.
 ///
 /// ``len(result)`` is the number of kept rows.
 #[pyclass(name = "Result", module = "evtraction_rs", frozen)]
@@ -129,6 +134,18 @@ impl RunResult {
         &self.out.digest
     }
 
+    /// The effective config as TOML.
+    #[getter]
+    fn config(&self) -> &str {
+        &self.out.config
+    }
+
+    /// Scenario, effective config, engine version, git commit and digest (the MCAP metadata).
+    #[getter]
+    fn metadata(&self) -> std::collections::BTreeMap<String, String> {
+        self.out.metadata()
+    }
+
     /// Number of full-resolution rows in the digest.
     #[getter]
     fn rows_total(&self) -> u64 {
@@ -152,7 +169,7 @@ impl RunResult {
     /// Writes the kept rows as MCAP (JSON messages, one JSON Schema per channel, log_time in ns),
     /// the file Foxglove opens. Raises ``OutputError`` if the file cannot be written.
     fn to_mcap(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
-        self.write(py, move |o| output::write_mcap(&path, &o.trace, schema_prefix(o)))
+        self.write(py, move |o| output::write_mcap(&path, o, schema_prefix(o)))
     }
 
     /// Writes the kept rows as CSV (header = signal names, which carry the unit).
@@ -165,8 +182,8 @@ impl RunResult {
         self.write(py, move |o| std::fs::write(&path, &o.metrics_json).at(&path, "write"))
     }
 
-    /// Writes ``metrics.json``, ``trace.csv`` and ``trace.mcap`` into ``directory`` (created if
-    /// needed), as ``sim-cli`` does.
+    /// Writes ``config.toml``, ``metrics.json``, ``trace.csv`` and ``trace.mcap`` into
+    /// ``directory`` (created if needed), as ``sim-cli`` does.
     fn save(&self, py: Python<'_>, directory: PathBuf) -> PyResult<()> {
         self.write(py, move |o| output::write_run(&directory, o, schema_prefix(o)))
     }

@@ -4,7 +4,7 @@ use crate::convert::config_text;
 use crate::errors::{config_error, guarded};
 use crate::result::RunResult;
 use crate::stepped::Stepped;
-use evtraction::config::{self, Test1Config};
+use evtraction::config;
 use evtraction::test1::Test1Sim;
 use numpy::PyArray1;
 use pyo3::prelude::*;
@@ -43,9 +43,9 @@ impl Simulation {
         let (weights, overrides) = crate::split_weights(py, overrides)?;
         let text = config_text(py, config, overrides.as_ref())?;
         let r = catch_unwind(AssertUnwindSafe(|| {
-            let cfg = config::load_toml::<Test1Config>(&text, &[])?;
+            let cfg = config::load_test1(&text, &[])?;
             let net = weights.as_deref().map(evtraction::models::parse).transpose()?;
-            Test1Sim::with_network(cfg, net)
+            Ok((Test1Sim::with_network(cfg, net)?, config::to_toml(&cfg)))
         }));
         Ok(Self { core: Stepped::new(guarded(py, r)?) })
     }

@@ -18,11 +18,19 @@ pub(crate) struct Stepped<S> {
     pub(crate) sim: S,
     /// Set when a panic left the state unknown.
     poisoned: bool,
+    /// The effective config (TOML) the simulation was built from.
+    config: String,
 }
 
 impl<S: Stepper + Send> Stepped<S> {
-    pub(crate) fn new(sim: S) -> Self {
-        Self { sim, poisoned: false }
+    /// Wraps `sim`, built from the effective `config` (TOML).
+    pub(crate) fn new((sim, config): (S, String)) -> Self {
+        Self { sim, poisoned: false, config }
+    }
+
+    /// The effective config (TOML).
+    pub(crate) fn config(&self) -> &str {
+        &self.config
     }
 
     /// Advances `n` control periods; long batches run without the GIL.
@@ -68,7 +76,7 @@ impl<S: Stepper + Send> Stepped<S> {
     }
 
     pub(crate) fn result(&self) -> RunResult {
-        RunResult::new(self.sim.snapshot())
+        RunResult::new(self.sim.snapshot(self.config.clone()))
     }
 
     pub(crate) fn repr(&self, class: &str) -> String {

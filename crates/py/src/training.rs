@@ -46,7 +46,7 @@ pub(crate) fn dtnc_dataset<'py>(
     let text = config_text(py, config, overrides)?;
     let r = py.detach(move || {
         catch_unwind(AssertUnwindSafe(|| {
-            let base: Test1Config = config::load_toml(&text, &[])?;
+            let base: Test1Config = config::load_test1(&text, &[])?;
             base.validate()?;
             evtraction::dataset::generate(&base, &DatasetSpec { max_per_cell, ..DatasetSpec::default() })
         }))

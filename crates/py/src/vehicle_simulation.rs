@@ -31,7 +31,11 @@ impl VehicleSimulation {
         overrides: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         let text = config_text(py, config, overrides)?;
-        let r = catch_unwind(AssertUnwindSafe(|| load_config(&text, &[]).and_then(Test2Sim::new)));
+        let r = catch_unwind(AssertUnwindSafe(|| {
+            let cfg = load_config(&text, &[])?;
+            let toml = evtraction::config::to_toml(&cfg);
+            Ok((Test2Sim::new(cfg)?, toml))
+        }));
         Ok(Self { core: Stepped::new(guarded(py, r)?) })
     }
 
@@ -121,6 +125,12 @@ impl VehicleSimulation {
     #[getter]
     fn digest(&self) -> String {
         self.core.digest()
+    }
+
+    /// The effective config this simulation was built from, as TOML (every field).
+    #[getter]
+    fn config(&self) -> &str {
+        self.core.config()
     }
 
     /// A snapshot of the run so far as a ``Result``.

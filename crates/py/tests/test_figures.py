@@ -1,6 +1,7 @@
-"""Figures: Fig. 11 PNGs from a run and from the MCAP read back; Test 2 figures or a clear error."""
+"""Figures: Fig. 11 from a run and from the MCAP read back (PNG, PDF, SVG); Test 2 figures."""
 
 import numpy as np
+from matplotlib.figure import Figure
 import pytest
 
 import evtraction_rs as ev
@@ -102,3 +103,43 @@ def test_test2_mcap_read_back_names_instanced_columns(tmp_path):
     assert {"motor/1.i_alpha_a", "motor/4.psi_beta_wb", "inverter/a.master", "yaw_rate_rad_s"} <= set(data)
     for name, a in r.trace.items():
         np.testing.assert_array_equal(data[name], a, err_msg=name)
+
+
+def test_vector_figures_for_papers(tmp_path, short):
+    r = ev.run("test1", **short)
+    for fmt, magic in [("pdf", b"%PDF-"), ("svg", b"<?xml")]:
+        figs = figures.plot_test1(r.trace, tmp_path / fmt, fmt=fmt)
+        assert [p.name for p in figs] == [n.replace(".png", f".{fmt}") for n in FIG11]
+        for path, fig in figs.items():
+            assert path.read_bytes()[:5] == magic, path
+            assert isinstance(fig, Figure) and fig.axes
+    again = figures.plot_test1(r.trace, tmp_path / "again", fmt="svg")
+    assert all(p.read_bytes() == (tmp_path / "svg" / p.name).read_bytes() for p in again), "not reproducible"
+
+
+def test_cli_format_and_dpi(tmp_path):
+    r = ev.run("test2", scenario={"t_end_s": 0.02})
+    r.to_mcap(tmp_path / "trace.mcap")
+    out = tmp_path / "pdf"
+    assert figures.main(["test2", "--from-mcap", str(tmp_path / "trace.mcap"), "--out", str(out),
+                         "--format", "pdf", "--dpi", "50"]) == 0
+    assert sorted(p.name for p in out.iterdir()) == ["fig12_test2.pdf", "fig13_test2.pdf", "fig14_test2.pdf"]
+    t = np.linspace(0.0, 1.0, 101)
+    data = {"t_s": t, "steer_rad": 0.05 * t}
+    lo = figures.plot_test2(data, tmp_path / "lo", dpi=40)
+    hi = figures.plot_test2(data, tmp_path / "hi", dpi=120)
+    assert next(iter(hi)).stat().st_size > next(iter(lo)).stat().st_size
+
+
+def test_figures_without_files_and_bad_format(tmp_path):
+    t = np.linspace(0.0, 1.0, 101)
+    data = {"t_s": t, **{f"motor/{i}.torque_nm": t * i for i in range(1, 5)}}
+    figs = figures.plot_test2(data)
+    assert [p.name for p in figs] == ["fig14_test2.png"] and not list(tmp_path.iterdir())
+    fig = figs[next(iter(figs))]
+    assert [a.get_title() for a in fig.axes if a.get_visible()] == [
+        "(a) motor torques — right (inverter a)",
+        "(a) motor torques — left (inverter b)",
+    ]
+    with pytest.raises(ValueError, match="fmt"):
+        figures.plot_test2(data, tmp_path, fmt="jpg")

@@ -205,9 +205,12 @@ pub struct Test1Scenario {
     pub load_final_nm: f64,
     /// Load step time [s], rounded to the control grid. Default 0.4.
     pub load_step_s: f64,
-    /// Pre-step metric window [t0, t1) [s]. Default [0.30, 0.40).
+    /// Pre-step metric window [t0, t1) [s]. Default [0.30, 0.40); when a config read by
+    /// [`load_test1`] leaves it out, [`Test1Scenario::default_windows`] derives it from
+    /// `load_step_s` and `t_end_s`.
     pub window_pre_s: [f64; 2],
-    /// Post-step metric window [t0, t1) [s]. Default [0.80, 1.00).
+    /// Post-step metric window [t0, t1) [s]. Default [0.80, 1.00); derived like `window_pre_s`
+    /// when left out.
     pub window_post_s: [f64; 2],
     /// Initial mechanical angle θ_m0 [rad] (known to the controller). Default 0.
     pub theta_mech0_rad: f64,
@@ -225,6 +228,29 @@ impl Default for Test1Scenario {
             window_pre_s: [0.30, 0.40],
             window_post_s: [0.80, 1.00],
             theta_mech0_rad: 0.0,
+        }
+    }
+}
+
+/// A time rounded to the microsecond [s]: the nearest `f64` to a decimal with six places, i.e.
+/// the value a TOML literal such as `0.3` reads as.
+fn to_micros(t_s: f64) -> f64 {
+    libm::round(t_s * 1e6) / 1e6
+}
+
+impl Test1Scenario {
+    /// The metric windows that follow the timeline, `(pre, post)` [s]: with the load step t_L
+    /// inside the run, pre = [0.75 t_L, t_L) and post = [t_L + 2/3 (t_end − t_L), t_end) (the
+    /// last quarter before the step, the last third after it); with no step inside the run,
+    /// pre = [0.3 t_end, 0.4 t_end) and post = [0.8 t_end, t_end). Derived window starts are
+    /// rounded to the microsecond, so the defaults (t_L = 0.4 s, t_end = 1 s) give exactly
+    /// [0.30, 0.40) and [0.80, 1.00).
+    pub fn default_windows(&self) -> ([f64; 2], [f64; 2]) {
+        let (tl, te) = (self.load_step_s, self.t_end_s);
+        if tl > 0.0 && tl < te {
+            ([to_micros(0.75 * tl), tl], [to_micros(tl + (te - tl) * (2.0 / 3.0)), te])
+        } else {
+            ([to_micros(0.3 * te), to_micros(0.4 * te)], [to_micros(0.8 * te), te])
         }
     }
 }
@@ -369,11 +395,41 @@ pub fn load_toml<C: Serialize + DeserializeOwned + Default>(
     text: &str,
     overrides: &[(String, toml::Value)],
 ) -> Result<C> {
+    load_user(user_table(text, overrides)?)
+}
+
+/// Reads a Test 1 config as [`load_toml`] does; a metric window the text and the overrides leave
+/// out follows the timeline ([`Test1Scenario::default_windows`]), so a shortened run
+/// (`scenario.t_end_s = 0.5`) gets windows inside it. The effective config lists the windows
+/// it used, so running it again gives the same result.
+pub fn load_test1(text: &str, overrides: &[(String, toml::Value)]) -> Result<Test1Config> {
+    let user = user_table(text, overrides)?;
+    let given =
+        |key: &str| user.get("scenario").and_then(toml::Value::as_table).is_some_and(|s| s.contains_key(key));
+    let (pre_given, post_given) = (given("window_pre_s"), given("window_post_s"));
+    let mut c: Test1Config = load_user(user)?;
+    let (pre, post) = c.scenario.default_windows();
+    if !pre_given {
+        c.scenario.window_pre_s = pre;
+    }
+    if !post_given {
+        c.scenario.window_post_s = post;
+    }
+    Ok(c)
+}
+
+/// The user's table: the TOML `text` with the dotted `overrides` set in it.
+fn user_table(text: &str, overrides: &[(String, toml::Value)]) -> Result<toml::Table> {
     let mut user: toml::Table =
         text.parse().map_err(|e: toml::de::Error| EngineError::parse(e.to_string()))?;
     for (k, v) in overrides {
         set_dotted(&mut user, k, v.clone())?;
     }
+    Ok(user)
+}
+
+/// Layers the user's table over `C::default()` (see [`load_toml`]).
+fn load_user<C: Serialize + DeserializeOwned + Default>(mut user: toml::Table) -> Result<C> {
     let toml::Value::Table(mut base) = toml::Value::try_from(C::default()).expect("configs serialise") else {
         unreachable!("a config struct serialises to a table")
     };
@@ -476,6 +532,24 @@ mod tests {
         let c: Test1Config = load_toml("[scenario.profile]\naccel_rad_s2 = 1000.0\n", &[]).unwrap();
         assert_eq!(c.scenario.profile, SpeedProfile::Ramp { accel_rad_s2: 1000.0 });
         assert_eq!(c.scenario.t_end_s, 1.0);
+    }
+
+    #[test]
+    fn default_windows_follow_the_timeline_and_keep_the_paper_values() {
+        let c = load_test1("", &[]).unwrap();
+        assert_eq!(c, Test1Config::default());
+        let c = load_test1("[scenario]\nt_end_s = 0.5\n", &[]).unwrap();
+        assert_eq!(c.scenario.window_pre_s, [0.3, 0.4]);
+        assert_eq!(c.scenario.window_post_s, [0.466667, 0.5]);
+        c.validate().unwrap();
+        let c = load_test1("[scenario]\nt_end_s = 0.2\n", &[]).unwrap();
+        assert_eq!((c.scenario.window_pre_s, c.scenario.window_post_s), ([0.06, 0.08], [0.16, 0.2]));
+        c.validate().unwrap();
+        let o = parse_override("scenario.window_post_s=[0.45,0.5]").unwrap();
+        let c = load_test1("[scenario]\nt_end_s = 0.5\n", &[o]).unwrap();
+        assert_eq!(c.scenario.window_post_s, [0.45, 0.5]);
+        let again = load_test1(&to_toml(&c), &[]).unwrap();
+        assert_eq!(again, c);
     }
 
     #[test]

@@ -27,4 +27,11 @@ pub mod trace;
 pub mod training;
 
 pub use error::{EngineError, Result};
+
+/// Engine version (the workspace's package version).
+pub const VERSION: &str = env!("CARGO_PKG_VERSION");
+
+/// Git commit (40 hex digits) the engine was built from, `unknown` when built outside a git
+/// checkout or without git (set by `build.rs`).
+pub const GIT_COMMIT: &str = env!("EVTRACTION_GIT_COMMIT");
 pub use stepper::Stepper;

@@ -212,7 +212,7 @@ fn controller_kind(c: ControllerArg) -> ControllerKind {
 
 fn test1_config(common: &Common) -> Result<Test1Config> {
     let (text, ov) = config_source(common, Vec::new())?;
-    config::load_toml(&text, &ov)
+    config::load_test1(&text, &ov)
 }
 
 /// Creates `dir` (and its parents).
@@ -279,7 +279,7 @@ fn cmd_test2(variant: Option<Test2VariantArg>, common: Common) -> Result {
 fn cmd_robustness(controller: ControllerArg, common: Common) -> Result {
     let (text, mut ov) = config_source(&common, Vec::new())?;
     ov.insert(0, override_of("control.controller", controller_kind(controller)));
-    let cfg: Test1Config = config::load_toml(&text, &ov)?;
+    let cfg: Test1Config = config::load_test1(&text, &ov)?;
     if common.print_config {
         cfg.validate()?;
         print!("{}", config::to_toml(&cfg));

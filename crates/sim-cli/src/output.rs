@@ -1,7 +1,10 @@
-//! Writers: `metrics.json`, `trace.csv` (units in the column names) and `trace.mcap`
-//! (JSON messages with a JSON Schema per channel, `log_time` in ns — what Foxglove reads).
+//! Writers: `config.toml` (the effective config), `metrics.json`, `trace.csv` (units in the
+//! column names) and `trace.mcap` (JSON messages with a JSON Schema per channel, `log_time` in ns —
+//! what Foxglove reads — in LZ4-compressed chunks with a chunk index and summary, plus one
+//! `evtraction` Metadata record: config, engine version, git commit, digest).
 
 use crate::error::{EngineError, IoContext, Result};
+use crate::scenario::RunOutput;
 use crate::trace::Trace;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -61,7 +64,8 @@ pub fn write_rows_csv<const N: usize>(path: &Path, header: &str, rows: &[[f64; N
 }
 
 /// JSON Schema of one channel: an object with one number property per signal of the topic (named
-/// by the signal's field, so every instance of a topic has the same schema) plus `t_s`.
+/// by the signal's field, so every instance of a topic has the same schema) plus `t_s`, every
+/// property `required`.
 fn schema_for(trace: &Trace, topic: &str, name: &str) -> String {
     let mut props = serde_json::Map::new();
     for s in trace.signals().iter().filter(|s| s.topic == topic || s.name == "t_s") {
@@ -70,24 +74,40 @@ fn schema_for(trace: &Trace, topic: &str, name: &str) -> String {
             serde_json::json!({ "type": "number", "description": format!("unit: {}", s.unit) }),
         );
     }
-    serde_json::json!({ "title": name, "type": "object", "properties": props }).to_string()
+    let required: Vec<&String> = props.keys().collect();
+    serde_json::json!({ "title": name, "type": "object", "properties": props, "required": required })
+        .to_string()
 }
 
-/// Writes an MCAP file with one channel per topic of the trace's signals; each message's properties
-/// are the fields of the topic (`speed_mech_rad_s` on `/motor/1`, …) and `t_s`. `schema_prefix`
-/// names the schemas.
-pub fn write_mcap(path: &Path, trace: &Trace, schema_prefix: &str) -> Result<()> {
-    mcap_messages(path, trace, schema_prefix).map_err(|e| match e {
+/// Name of the MCAP Metadata record a run writes (see [`RunOutput::metadata`]).
+pub const MCAP_METADATA_NAME: &str = "evtraction";
+
+/// Chunk size before compression [bytes]: a seek in Foxglove decompresses at most this much.
+const MCAP_CHUNK_BYTES: u64 = 1 << 20;
+
+/// Writes a run's trace as MCAP: one channel per topic of the trace's signals, each message's
+/// properties the fields of the topic (`speed_mech_rad_s` on `/motor/1`, …) and `t_s`; schemas
+/// named by `schema_prefix`; LZ4-compressed chunks of [`MCAP_CHUNK_BYTES`] with message and chunk
+/// indexes and a summary; and the Metadata record [`MCAP_METADATA_NAME`] with
+/// [`RunOutput::metadata`].
+pub fn write_mcap(path: &Path, run: &RunOutput, schema_prefix: &str) -> Result<()> {
+    mcap_messages(path, run, schema_prefix).map_err(|e| match e {
         mcap::McapError::Io(source) => EngineError::Io { path: path.to_path_buf(), action: "write", source },
         other => EngineError::Mcap { path: path.to_path_buf(), message: other.to_string() },
     })
 }
 
-fn mcap_messages(path: &Path, trace: &Trace, schema_prefix: &str) -> mcap::McapResult<()> {
+fn mcap_messages(path: &Path, run: &RunOutput, schema_prefix: &str) -> mcap::McapResult<()> {
+    let trace = &run.trace;
     let mut w = mcap::WriteOptions::new()
-        .compression(None)
+        .compression(Some(mcap::Compression::Lz4))
+        .chunk_size(Some(MCAP_CHUNK_BYTES))
         .profile("")
         .create(BufWriter::new(File::create(path)?))?;
+    w.write_metadata(&mcap::records::Metadata {
+        name: MCAP_METADATA_NAME.to_string(),
+        metadata: run.metadata(),
+    })?;
     let mut topics: Vec<&'static str> = Vec::new();
     for s in trace.signals() {
         if !topics.contains(&s.topic) {
@@ -140,13 +160,16 @@ fn mcap_messages(path: &Path, trace: &Trace, schema_prefix: &str) -> mcap::McapR
     Ok(())
 }
 
-/// Writes a registry run's outputs into `dir` (created if needed): `metrics.json` (the run's own
-/// text, in the metric types' field order), `trace.csv` and `trace.mcap`.
-pub fn write_run(dir: &Path, run: &crate::scenario::RunOutput, schema_prefix: &str) -> Result<()> {
+/// Writes a registry run's outputs into `dir` (created if needed): `config.toml` (the effective
+/// config: `--config DIR/config.toml` reproduces the run), `metrics.json` (the run's own text, in
+/// the metric types' field order), `trace.csv` and `trace.mcap`.
+pub fn write_run(dir: &Path, run: &RunOutput, schema_prefix: &str) -> Result<()> {
     std::fs::create_dir_all(dir).at(dir, "create output directory")?;
-    let metrics = dir.join("metrics.json");
-    std::fs::write(&metrics, &run.metrics_json).at(&metrics, "write")?;
+    for (name, text) in [("config.toml", &run.config), ("metrics.json", &run.metrics_json)] {
+        let path = dir.join(name);
+        std::fs::write(&path, text).at(&path, "write")?;
+    }
     write_csv(&dir.join("trace.csv"), &run.trace)?;
-    write_mcap(&dir.join("trace.mcap"), &run.trace, schema_prefix)?;
+    write_mcap(&dir.join("trace.mcap"), run, schema_prefix)?;
     Ok(())
 }

@@ -110,16 +110,37 @@ pub struct RunOutput {
     pub trace: Trace,
     /// sha256 of the full-resolution trace.
     pub digest: String,
+    /// The effective config as TOML (every field, defaults filled in): written as `config.toml`
+    /// and into the MCAP metadata; running it again reproduces [`RunOutput::digest`].
+    pub config: String,
 }
 
 impl RunOutput {
+    /// What the run records about itself (the MCAP Metadata record `evtraction`): `scenario`,
+    /// `config` (the effective TOML), `engine_version`, `git_commit` (of the engine's build,
+    /// `unknown` outside a git checkout) and `trace_sha256`.
+    pub fn metadata(&self) -> std::collections::BTreeMap<String, String> {
+        [
+            ("scenario", self.scenario.as_str()),
+            ("config", self.config.as_str()),
+            ("engine_version", crate::VERSION),
+            ("git_commit", crate::GIT_COMMIT),
+            ("trace_sha256", self.digest.as_str()),
+        ]
+        .into_iter()
+        .map(|(k, v)| (k.to_string(), v.to_string()))
+        .collect()
+    }
+
     pub(crate) fn new<M: Serialize + std::fmt::Display>(
         scenario: &str,
         m: &M,
         trace: Trace,
         digest: String,
+        config: String,
     ) -> Self {
         Self {
+            config,
             scenario: scenario.into(),
             metrics: serde_json::to_value(m).expect("metrics serialise"),
             metrics_json: serde_json::to_string_pretty(m).expect("metrics serialise") + "\n",
@@ -151,17 +172,17 @@ pub fn run_with_weights(
 }
 
 fn test1_config(text: &str, ov: &Overrides) -> Result<String> {
-    let c: Test1Config = config::load_toml(text, ov)?;
+    let c: Test1Config = config::load_test1(text, ov)?;
     c.validate()?;
     Ok(config::to_toml(&c))
 }
 
 fn test1_run(text: &str, ov: &Overrides, weights: Option<&str>) -> Result<RunOutput> {
-    let c: Test1Config = config::load_toml(text, ov)?;
+    let c: Test1Config = config::load_test1(text, ov)?;
     let net = weights.map(crate::models::parse).transpose()?;
     let (m, trace) = test1::run_with_network(c, net)?;
     let digest = m.trace_sha256.clone();
-    Ok(RunOutput::new("test1", &m, trace, digest))
+    Ok(RunOutput::new("test1", &m, trace, digest, config::to_toml(&c)))
 }
 
 fn test2_config(text: &str, ov: &Overrides) -> Result<String> {
@@ -171,9 +192,11 @@ fn test2_config(text: &str, ov: &Overrides) -> Result<String> {
 }
 
 fn test2_run(text: &str, ov: &Overrides, _: Option<&str>) -> Result<RunOutput> {
-    let (m, trace) = test2::run(test2::load_config(text, ov)?)?;
+    let c = test2::load_config(text, ov)?;
+    let config = config::to_toml(&c);
+    let (m, trace) = test2::run(c)?;
     let digest = m.trace_sha256.clone();
-    Ok(RunOutput::new("test2", &m, trace, digest))
+    Ok(RunOutput::new("test2", &m, trace, digest, config))
 }
 
 fn open_loop_config(text: &str, ov: &Overrides) -> Result<String> {
@@ -200,5 +223,5 @@ fn open_loop_run(text: &str, ov: &Overrides, _: Option<&str>) -> Result<RunOutpu
     let digest = trace.digest();
     let m =
         open_loop::OpenLoopMetrics { scenario: "open-loop", rows: rows.len(), trace_sha256: digest.clone() };
-    Ok(RunOutput::new("open-loop", &m, trace, digest))
+    Ok(RunOutput::new("open-loop", &m, trace, digest, config::to_toml(&c)))
 }

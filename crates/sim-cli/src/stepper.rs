@@ -41,8 +41,10 @@ pub trait Stepper {
         Ok(())
     }
 
-    /// A snapshot of the run so far (metrics, a copy of the trace, digest).
-    fn snapshot(&self) -> RunOutput {
-        RunOutput::new(Self::SCENARIO, &self.metrics_so_far(), self.trace().clone(), self.trace().digest())
+    /// A snapshot of the run so far (metrics, a copy of the trace, digest), recorded with the
+    /// effective `config` (TOML) the simulation was built from.
+    fn snapshot(&self, config: String) -> RunOutput {
+        let (trace, digest) = (self.trace().clone(), self.trace().digest());
+        RunOutput::new(Self::SCENARIO, &self.metrics_so_far(), trace, digest, config)
     }
 }

@@ -201,3 +201,63 @@ fn test2_topics_share_one_field_set_per_instance() {
     assert!(fields["/motor/1"].contains(&"i_alpha_a".to_string()));
     assert_eq!(fields["/motor/1"].len(), 20);
 }
+
+/// The digest line `sim-cli` prints.
+fn printed_digest(o: &std::process::Output) -> String {
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    let line = stdout.lines().find_map(|l| l.strip_prefix("trace_sha256 ")).expect("digest line");
+    line.trim().to_string()
+}
+
+/// A run records itself: `--out` holds `config.toml`, and `--config DIR/config.toml` reproduces
+/// the digest (Test 1 shortened to 0.1 s with the metric windows left to follow the timeline, and
+/// Test 2 shortened to 10 ms); the MCAP is LZ4-chunked with a chunk index, and its Metadata record
+/// `evtraction` carries the config, the engine version, the git commit and the digest.
+#[test]
+fn a_run_reproduces_from_its_own_config_and_records_it_in_the_mcap() {
+    for (scenario, t_end) in [("test1", "0.1"), ("test2", "0.01")] {
+        let first = tmp(&format!("{scenario}-first"));
+        let o = bin()
+            .args([scenario, "--set", &format!("scenario.t_end_s={t_end}"), "--out"])
+            .arg(&first)
+            .output();
+        let digest = printed_digest(&o.unwrap());
+        let config = std::fs::read_to_string(first.join("config.toml")).unwrap();
+        assert!(config.contains(&format!("t_end_s = {t_end}")), "{config}");
+        let again = tmp(&format!("{scenario}-again"));
+        let o = bin()
+            .arg(scenario)
+            .arg("--config")
+            .arg(first.join("config.toml"))
+            .arg("--out")
+            .arg(&again)
+            .output();
+        assert_eq!(printed_digest(&o.unwrap()), digest, "{scenario}");
+        assert_eq!(std::fs::read_to_string(again.join("config.toml")).unwrap(), config);
+
+        let bytes = std::fs::read(first.join("trace.mcap")).unwrap();
+        let summary = mcap::Summary::read(&bytes).unwrap().expect("summary section");
+        assert!(!summary.chunk_indexes.is_empty());
+        assert!(summary.chunk_indexes.iter().all(|c| c.compression == "lz4"), "{scenario}");
+        assert_eq!(summary.metadata_indexes.len(), 1);
+        let meta = mcap::read::metadata(&bytes, &summary.metadata_indexes[0]).unwrap();
+        assert_eq!(meta.name, "evtraction");
+        let m = &meta.metadata;
+        assert_eq!(m["scenario"], scenario);
+        assert_eq!(m["config"], config);
+        assert_eq!(m["trace_sha256"], digest);
+        assert_eq!(m["engine_version"], env!("CARGO_PKG_VERSION"));
+        let commit = &m["git_commit"];
+        assert!(commit == "unknown" || commit.len() == 40, "{commit}");
+        for schema in summary.schemas.values() {
+            let s: serde_json::Value = serde_json::from_slice(&schema.data).unwrap();
+            assert_eq!(keys(&s["properties"]), {
+                let mut r: Vec<String> =
+                    s["required"].as_array().unwrap().iter().map(|v| v.as_str().unwrap().into()).collect();
+                r.sort();
+                r
+            });
+        }
+    }
+}

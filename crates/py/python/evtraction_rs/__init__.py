@@ -3,19 +3,25 @@
 Python face of the Rust engine ``evtraction``: the physics, control, metrics and writers all run
 in Rust; this package only converts configs in and results out.
 
-Quick start::
+Quick start (these examples run as doctests; a 0.1 s run here, the paper's run is 1 s)::
 
-    import evtraction_rs as ev
+    >>> import evtraction_rs as ev
+    >>> r = ev.run("test1", scenario={"t_end_s": 0.1}, control={"torque_band_nm": 0.3})
+    >>> sorted(r.metrics["windows"])              # metrics.json as a dict
+    ['post', 'pre']
+    >>> r.trace["speed_mech_rad_s"].dtype, r.units["speed_mech_rad_s"]
+    (dtype('float64'), 'rad/s')
+    >>> len(r.digest)                             # sha256 of the full-resolution trace
+    64
+    >>> "t_end_s = 0.1" in r.config               # the effective config, as TOML
+    True
+    >>> r.to_mcap("trace.mcap")                   # also to_csv, to_json, save(dir)
 
-    r = ev.run("test1", control={"torque_band_nm": 0.3})
-    r.metrics["windows"]["post"]["torque_ripple_std_pct"]
-    r.trace["speed_mech_rad_s"]          # numpy float64 array, unit in r.units
-    r.digest                             # sha256 of the full-resolution trace
-    r.to_mcap("trace.mcap")
-
-    sim = ev.Simulation(scenario={"t_end_s": 0.1})
-    sim.step(1000)                       # 1000 control periods, in Rust, without the GIL
-    psi_d, psi_q, speed_mech, theta_mech = sim.state()
+    >>> sim = ev.Simulation(scenario={"t_end_s": 0.1})
+    >>> sim.step(1000)                            # 1000 control periods, in Rust, without the GIL
+    >>> psi_d, psi_q, speed_mech, theta_mech = sim.state()
+    >>> round(sim.time, 6)
+    0.02
 
 Config convention (``run``, ``config``, ``Simulation``): ``config`` is None, a dict whose nested
 dicts are TOML sections, or a path to a TOML file; keyword overrides are applied over it —
@@ -31,7 +37,8 @@ DTNC training: ``X, y = dtnc_dataset()`` (the engine's data set), ``w, report = 
 (the engine's Levenberg–Marquardt) or ``w = load_dtnc_weights([(W1, b1), (W2, b2), (W3, b3)])``
 (weights trained elsewhere, PyTorch layout); then ``run("test1", dtnc_weights=w)``.
 
-Figures of the paper: ``python -m evtraction_rs.figures test1 --out DIR``.
+Figures of the paper: ``python -m evtraction_rs.figures test1 --out DIR [--format pdf]``, or
+``evtraction_rs.figures.plot_test1(r.trace, DIR)`` (returns the matplotlib Figures).
 """
 
 from ._native import (

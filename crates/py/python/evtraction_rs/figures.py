@@ -1,25 +1,40 @@
-"""The paper's result figures as PNGs (matplotlib, Agg backend).
+"""The paper's result figures (matplotlib): Fig. 11 for Test 1, Figs 12-14 for Test 2.
 
 Command line::
 
-    python -m evtraction_rs.figures test1 [--out DIR] [--config FILE.toml] [--set KEY=VALUE ...]
+    python -m evtraction_rs.figures test1 [--out DIR] [--format png|pdf|svg] [--dpi N]
+                                          [--config FILE.toml] [--set KEY=VALUE ...] [--write-trace]
     python -m evtraction_rs.figures test1 --from-mcap out/test1/trace.mcap [--out DIR]
-    python -m evtraction_rs.figures test2 [--out DIR]          # Figs 12-14, once the engine has test2
+    python -m evtraction_rs.figures test2 [--out DIR] [--format pdf]
 
-``test1`` reproduces Fig. 11 (Test 1, spec motor-control §8.1): (a) speed with its reference,
-(b) electromagnetic torque (true, reference, load), (c) stator flux magnitude (true, estimate,
-reference), (d) the αβ flux circle, (e) αβ currents, (f) phase currents — full run and a zoom
-window around the load step (0.38-0.42 s by default). It runs the scenario at decimation 1 (every
-20 µs control sample) unless ``--set output.decimation=N`` says otherwise.
+``test1`` reproduces Fig. 11 (Test 1, spec motor-control §8.1): (a) speed with its reference and
+the observer's estimate, (b) electromagnetic torque (true, reference on top, load), (c) stator
+flux magnitude (true, estimate, MTPA reference), (d) the αβ flux circle, (e) αβ currents and
+(f) phase currents — full run and a zoom window around the load step (0.38-0.42 s by default) —
+plus an overview ``fig11_test1``. It runs the scenario at decimation 1 (every 20 µs control
+sample) unless ``--set output.decimation=N`` says otherwise.
+
+``test2`` reproduces Figs 12-14 (Test 2, spec vehicle §6.4): steering, trajectory, velocities and
+yaw rate; accelerations, tyre forces, normal loads and motor speeds; motor and load torques, αβ
+currents and fluxes. Quantities of the four motors are drawn per side (right: M1 front, M2 rear on
+inverter a; left: M3 front, M4 rear on inverter b), one panel each, so no motor hides another.
 
 ``--from-mcap FILE`` plots from a ``trace.mcap`` written by ``sim-cli`` or ``Result.to_mcap``
 instead of running: the file is read back with the PyPI ``mcap`` package (one JSON message per
 channel and row, each carrying ``t_s``), which proves that the log holds everything the figure
-needs.
+needs. ``--format`` picks PNG (default), PDF or SVG (vector, for papers); ``--dpi`` the raster
+resolution (default 120).
 
 Library use: ``read_mcap(path)`` → dict of numpy arrays; ``plot_test1(data, out_dir)`` and
-``plot_test2(data, out_dir)`` take a dict of arrays (``Result.trace`` or ``read_mcap``'s output)
-and return the written paths.
+``plot_test2(data, out_dir)`` take a dict of arrays (``Result.trace`` or ``read_mcap``'s output),
+write the figures when ``out_dir`` is given and return a dict path → ``matplotlib.figure.Figure``
+(not registered with pyplot, so nothing needs closing; a notebook shows them inline).
+
+>>> import numpy as np
+>>> t = np.linspace(0.0, 1.0, 11)
+>>> figs = plot_test2({"t_s": t, "steer_rad": 0.05 * t, "motor/1.torque_nm": t})
+>>> sorted(p.name for p in figs)
+['fig12_test2.png', 'fig14_test2.png']
 """
 
 from __future__ import annotations
@@ -30,18 +45,19 @@ import sys
 from pathlib import Path
 from typing import Any, Dict, Iterable, List, Mapping, Optional, Sequence, Tuple
 
-import numpy as np
-
 import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np
+from matplotlib.figure import Figure
 
 Data = Mapping[str, np.ndarray]
+#: What ``plot_test1``/``plot_test2`` return: the file path (or bare file name) → the figure.
+Figures = Dict[Path, Figure]
 
 #: Default zoom window for the Test 1 current plots [s] (around the 0.4 s load step).
 ZOOM_WINDOW_S = (0.38, 0.42)
-_DPI = 120
+#: Output formats of ``--format`` and ``fmt=``.
+FORMATS = ("png", "pdf", "svg")
+DEFAULT_DPI = 120
 
 
 # --------------------------------------------------------------------------------------------
@@ -95,11 +111,14 @@ def _has(data: Data, *names: str) -> bool:
     return all(n in data for n in names)
 
 
-def _lines(ax, data: Data, t: np.ndarray, specs: Sequence[Tuple[str, str, dict]], mask=None) -> bool:
+Spec = Tuple[str, str, dict]
+
+
+def _lines(ax, data: Data, t: np.ndarray, specs: Sequence[Spec], mask=None) -> bool:
     drawn = False
     for name, label, style in specs:
         if name in data:
-            y = data[name]
+            y = np.asarray(data[name])
             ax.plot(t if mask is None else t[mask], y if mask is None else y[mask], label=label, **style)
             drawn = True
     return drawn
@@ -114,11 +133,28 @@ def _finish(ax, xlabel: str, ylabel: str, title: str, legend: bool = True) -> No
         ax.legend(loc="best", fontsize="small", framealpha=0.9)
 
 
-def _save(fig, path: Path, written: List[Path]) -> None:
-    fig.tight_layout()
-    fig.savefig(path, dpi=_DPI)
-    plt.close(fig)
-    written.append(path)
+class _Writer:
+    """Collects figures, writing each as ``out_dir/<stem>.<fmt>`` when ``out_dir`` is given."""
+
+    def __init__(self, out_dir: "str | Path | None", fmt: str, dpi: int):
+        if fmt not in FORMATS:
+            raise ValueError(f"fmt must be one of {FORMATS}, got {fmt!r}")
+        self.out = None if out_dir is None else Path(out_dir)
+        if self.out is not None:
+            self.out.mkdir(parents=True, exist_ok=True)
+        self.fmt, self.dpi = fmt, dpi
+        self.figures: Figures = {}
+
+    def add(self, stem: str, fig: Figure) -> None:
+        fig.tight_layout()
+        name = f"{stem}.{self.fmt}"
+        path = Path(name) if self.out is None else self.out / name
+        if self.out is not None:
+            # Fixed metadata and SVG ids: the same trace gives the same file bytes.
+            meta = {"png": {"Software": None}, "pdf": {"CreationDate": None}, "svg": {"Date": None}}
+            with matplotlib.rc_context({"svg.hashsalt": "evtraction"}):
+                fig.savefig(path, dpi=self.dpi, format=self.fmt, metadata=meta[self.fmt])
+        self.figures[path] = fig
 
 
 def _zoom_window(data: Data) -> Tuple[float, float]:
@@ -139,20 +175,23 @@ def _zoom_window(data: Data) -> Tuple[float, float]:
 # --------------------------------------------------------------------------------------------
 # Test 1 — Fig. 11
 # --------------------------------------------------------------------------------------------
+# Draw order: the ripple bands first and light, the references last and on top (zorder), so a
+# reference is never hidden under a 20 µs torque or flux band; estimate and true value have
+# different colours and line styles.
 _T1_SPEED = [
-    ("speed_est_rad_s", "observer estimate Ω̂", dict(color="C1", lw=0.8)),
-    ("speed_mech_rad_s", "speed Ω", dict(color="C0", lw=1.2)),
-    ("speed_ref_rad_s", "reference Ω*", dict(color="k", ls="--", lw=1.0)),
+    ("speed_mech_rad_s", "speed Ω", dict(color="C0", lw=1.6, zorder=2)),
+    ("speed_est_rad_s", "observer estimate Ω̂", dict(color="C3", lw=0.9, ls="--", zorder=3)),
+    ("speed_ref_rad_s", "reference Ω*", dict(color="k", ls=":", lw=1.2, zorder=4)),
 ]
 _T1_TORQUE = [
-    ("torque_nm", "T_em (true)", dict(color="C0", lw=0.6)),
-    ("torque_ref_nm", "T* (reference)", dict(color="C3", lw=0.8, alpha=0.8)),
-    ("load_torque_nm", "T_L (load)", dict(color="k", ls="--", lw=1.2)),
+    ("torque_nm", "T_em (true)", dict(color="C0", lw=0.5, alpha=0.45, zorder=1)),
+    ("torque_ref_nm", "T* (reference)", dict(color="C3", lw=1.1, zorder=3)),
+    ("load_torque_nm", "T_L (load)", dict(color="k", ls="--", lw=1.3, zorder=4)),
 ]
-_T1_FLUX = [  # the estimate first, under the true flux (they nearly coincide)
-    ("flux_est_wb", "|ψ̂_s| (estimate)", dict(color="C1", lw=0.6)),
-    ("flux_wb", "|ψ_s| (true)", dict(color="C0", lw=0.5, alpha=0.7)),
-    ("flux_ref_wb", "ψ* (MTPA reference)", dict(color="k", ls="--", lw=1.2)),
+_T1_FLUX = [
+    ("flux_wb", "|ψ_s| (true)", dict(color="C0", lw=0.6, alpha=0.55, zorder=1)),
+    ("flux_est_wb", "|ψ̂_s| (estimate)", dict(color="C1", lw=0.6, ls="--", zorder=2)),
+    ("flux_ref_wb", "ψ* (MTPA reference)", dict(color="k", lw=1.3, zorder=4)),
 ]
 _T1_IAB = [
     ("i_alpha_a", "i_sα", dict(color="C0", lw=0.7)),
@@ -167,22 +206,24 @@ _T1_IABC = [
 
 def plot_test1(
     data: Data,
-    out_dir: "str | Path",
+    out_dir: "str | Path | None" = None,
     zoom: Optional[Tuple[float, float]] = None,
     subtitle: Optional[str] = None,
-) -> List[Path]:
-    """Writes the panels of Fig. 11 (and an overview) as PNGs into ``out_dir``; returns the paths.
+    *,
+    fmt: str = "png",
+    dpi: int = DEFAULT_DPI,
+) -> Figures:
+    """The panels of Fig. 11 and an overview; returns file path → Figure (written if ``out_dir``).
 
     ``data`` maps the Test 1 signal names (``t_s``, ``speed_mech_rad_s``, ``torque_nm``, ...) to
     equal-length arrays. ``zoom`` is the current-plot window [s] (default: around the load step);
-    ``subtitle`` is appended to the overview's title (e.g. the controller and speed source).
+    ``subtitle`` is appended to the overview's title (e.g. the controller and speed source);
+    ``fmt`` is ``png``, ``pdf`` or ``svg``; ``dpi`` the raster resolution.
     """
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    w = _Writer(out_dir, fmt, dpi)
     t = np.asarray(data["t_s"])
     z0, z1 = zoom if zoom is not None else _zoom_window(data)
     zmask = (t >= z0) & (t <= z1)
-    written: List[Path] = []
     tl = "time t [s]"
 
     def speed(ax):
@@ -205,10 +246,12 @@ def plot_test1(
         _finish(ax, tl, "stator flux magnitude [Wb]", "(c) stator flux")
 
     def circle(ax):
-        if _has(data, "psi_alpha_est_wb", "psi_beta_est_wb"):
-            ax.plot(data["psi_alpha_est_wb"], data["psi_beta_est_wb"], lw=0.4, color="C1", label="estimate ψ̂_s")
         if _has(data, "psi_alpha_wb", "psi_beta_wb"):
-            ax.plot(data["psi_alpha_wb"], data["psi_beta_wb"], lw=0.3, color="C0", alpha=0.7, label="true ψ_s")
+            ax.plot(data["psi_alpha_wb"], data["psi_beta_wb"], lw=1.4, color="C0", alpha=0.5,
+                    label="true ψ_s", zorder=1)
+        if _has(data, "psi_alpha_est_wb", "psi_beta_est_wb"):
+            ax.plot(data["psi_alpha_est_wb"], data["psi_beta_est_wb"], lw=0.5, color="C1", ls="--",
+                    label="estimate ψ̂_s", zorder=2)
         ax.set_aspect("equal", adjustable="datalim")
         _finish(ax, "ψ_sα [Wb]", "ψ_sβ [Wb]", "(d) αβ stator flux")
 
@@ -221,27 +264,29 @@ def plot_test1(
         _finish(ax, tl, "current [A]", title)
 
     zoom_title = f" — zoom {z0:.2f}-{z1:.2f} s"
-    for name, draw, size in [
-        ("fig11a_speed.png", speed, (7, 4)),
-        ("fig11b_torque.png", torque, (7, 4)),
-        ("fig11c_flux.png", flux, (7, 4)),
-        ("fig11d_flux_circle.png", circle, (5.5, 5.5)),
+    for stem, draw, size in [
+        ("fig11a_speed", speed, (7, 4)),
+        ("fig11b_torque", torque, (7, 4)),
+        ("fig11c_flux", flux, (7, 4)),
+        ("fig11d_flux_circle", circle, (5.5, 5.5)),
     ]:
-        fig, ax = plt.subplots(figsize=size)
-        draw(ax)
-        _save(fig, out / name, written)
+        fig = Figure(figsize=size)
+        draw(fig.subplots())
+        w.add(stem, fig)
 
-    for name, draw, title in [
-        ("fig11e_currents_alphabeta.png", iab, "(e) αβ stator currents"),
-        ("fig11f_phase_currents.png", iabc, "(f) phase currents"),
+    for stem, draw, title in [
+        ("fig11e_currents_alphabeta", iab, "(e) αβ stator currents"),
+        ("fig11f_phase_currents", iabc, "(f) phase currents"),
     ]:
-        fig, (a_full, a_zoom) = plt.subplots(2, 1, figsize=(8, 6.5))
+        fig = Figure(figsize=(8, 6.5))
+        a_full, a_zoom = fig.subplots(2, 1)
         draw(a_full, None, title)
         a_full.axvspan(z0, z1, color="0.85", zorder=0)
         draw(a_zoom, zmask, title + zoom_title)
-        _save(fig, out / name, written)
+        w.add(stem, fig)
 
-    fig, axes = plt.subplots(3, 2, figsize=(13, 11))
+    fig = Figure(figsize=(13, 11))
+    axes = fig.subplots(3, 2)
     speed(axes[0, 0])
     torque(axes[0, 1])
     flux(axes[1, 0])
@@ -249,71 +294,88 @@ def plot_test1(
     iab(axes[2, 0], zmask, "(e) αβ stator currents" + zoom_title)
     iabc(axes[2, 1], zmask, "(f) phase currents" + zoom_title)
     fig.suptitle("Fig. 11 — Test 1" + (f" ({subtitle})" if subtitle else ""))
-    _save(fig, out / "fig11_test1.png", written)
-    return written
+    w.add("fig11_test1", fig)
+    return w.figures
 
 
 # --------------------------------------------------------------------------------------------
 # Test 2 — Figs 12-14
 # --------------------------------------------------------------------------------------------
-_WHEELS = (1, 2, 3, 4)
+#: The two sides of the vehicle: (panel suffix, [(motor, label, style)]). Front solid, rear dashed.
+_SIDES = [
+    ("right (inverter a)", [(1, "M1 front right", dict(color="C0", lw=1.0)),
+                            (2, "M2 rear right", dict(color="C3", lw=1.0, ls="--"))]),
+    ("left (inverter b)", [(3, "M3 front left", dict(color="C2", lw=1.0)),
+                           (4, "M4 rear left", dict(color="C1", lw=1.0, ls="--"))]),
+]
 
 
-def _per_wheel(field: str) -> List[Tuple[str, str, dict]]:
-    """The column ``motor/N.<field>`` of each motor M1..M4."""
-    return [(f"motor/{i}.{field}", f"M{i}", dict(lw=0.9, color=f"C{i - 1}")) for i in _WHEELS]
+def _side(field: str, motors) -> List[Spec]:
+    return [(f"motor/{i}.{field}", label, style) for i, label, style in motors]
 
 
-# (title, y label, [(column, label, style)], x column or None for time)
-_T2_FIGS: Dict[str, List[Tuple[str, str, List[Tuple[str, str, dict]], Optional[str]]]] = {
-    "fig12_test2.png": [
-        ("(a) steering angle", "δ [rad]", [("steer_rad", "δ", dict(color="C0"))], None),
-        ("(b) trajectory", "Y [m]", [("y_m", "path", dict(color="C0"))], "x_m"),
-        ("(c) longitudinal velocity", "v_x [m/s]", [("vx_m_s", "v_x", dict(color="C0"))], None),
-        ("(d) lateral velocity", "v_y [m/s]", [("vy_m_s", "v_y", dict(color="C0"))], None),
-        ("(e) yaw rate", "r [rad/s]", [("yaw_rate_rad_s", "r", dict(color="C0"))], None),
-    ],
-    "fig13_test2.png": [
-        ("(a) longitudinal acceleration", "a_x [m/s²]", [("ax_m_s2", "a_x", dict(color="C0"))], None),
-        ("(b) lateral acceleration", "a_y [m/s²]", [("ay_m_s2", "a_y", dict(color="C0"))], None),
-        ("(c) traction forces", "F_x [N]", _per_wheel("fx_n"), None),
-        ("(d) lateral forces", "F_y [N]", _per_wheel("fy_n"), None),
-        ("(e) normal forces", "F_z [N]", _per_wheel("fz_n"), None),
-        ("(f) motor speeds", "Ω [rad/s]", _per_wheel("speed_mech_rad_s"), None),
-    ],
-    "fig14_test2.png": [
-        ("(a) motor torques", "T_em [N·m]", _per_wheel("torque_nm"), None),
-        ("(b) load torques", "T_L [N·m]", _per_wheel("load_torque_nm"), None),
-        ("(c) α-axis currents", "i_sα [A]", _per_wheel("i_alpha_a"), None),
-        ("(d) β-axis currents", "i_sβ [A]", _per_wheel("i_beta_a"), None),
-        ("(e) α-axis fluxes", "ψ_sα [Wb]", _per_wheel("psi_alpha_wb"), None),
-        ("(f) β-axis fluxes", "ψ_sβ [Wb]", _per_wheel("psi_beta_wb"), None),
-    ],
+def _one(col: str, label: str) -> List[Spec]:
+    return [(col, label, dict(color="C0"))]
+
+
+# A panel: (title, y label, specs, x column or None for time). A per-motor quantity gives one
+# panel per side, in one row.
+Panel = Tuple[str, str, List[Spec], Optional[str]]
+
+
+def _per_side(title: str, ylabel: str, field: str) -> List[Panel]:
+    return [(f"{title} — {side}", ylabel, _side(field, motors), None) for side, motors in _SIDES]
+
+
+_T2_FIGS: Dict[str, Tuple[str, List[Panel]]] = {
+    "fig12_test2": ("Fig. 12 — Test 2: steering, trajectory, velocities, yaw rate", [
+        ("(a) steering angle", "δ [rad]", _one("steer_rad", "δ"), None),
+        ("(b) trajectory", "Y [m]", _one("y_m", "path"), "x_m"),
+        ("(c) longitudinal velocity", "v_x [m/s]", _one("vx_m_s", "v_x"), None),
+        ("(d) lateral velocity", "v_y [m/s]", _one("vy_m_s", "v_y"), None),
+        ("(e) yaw rate", "r [rad/s]", _one("yaw_rate_rad_s", "r"), None),
+    ]),
+    "fig13_test2": ("Fig. 13 — Test 2: accelerations, tyre forces, motor speeds", [
+        ("(a) longitudinal acceleration", "a_x [m/s²]", _one("ax_m_s2", "a_x"), None),
+        ("(b) lateral acceleration", "a_y [m/s²]", _one("ay_m_s2", "a_y"), None),
+        *_per_side("(c) traction forces", "F_x [N]", "fx_n"),
+        *_per_side("(d) lateral forces", "F_y [N]", "fy_n"),
+        *_per_side("(e) normal forces", "F_z [N]", "fz_n"),
+        *_per_side("(f) motor speeds", "Ω [rad/s]", "speed_mech_rad_s"),
+    ]),
+    "fig14_test2": ("Fig. 14 — Test 2: motor torques, load torques, αβ currents, αβ fluxes", [
+        *_per_side("(a) motor torques", "T_em [N·m]", "torque_nm"),
+        *_per_side("(b) load torques", "T_L [N·m]", "load_torque_nm"),
+        *_per_side("(c) α-axis currents", "i_sα [A]", "i_alpha_a"),
+        *_per_side("(d) β-axis currents", "i_sβ [A]", "i_beta_a"),
+        *_per_side("(e) α-axis fluxes", "ψ_sα [Wb]", "psi_alpha_wb"),
+        *_per_side("(f) β-axis fluxes", "ψ_sβ [Wb]", "psi_beta_wb"),
+    ]),
 }
-_T2_TITLES = {
-    "fig12_test2.png": "Fig. 12 — Test 2: steering, trajectory, velocities, yaw rate",
-    "fig13_test2.png": "Fig. 13 — Test 2: accelerations, tyre forces, motor speeds",
-    "fig14_test2.png": "Fig. 14 — Test 2: motor torques, load torques, αβ currents, αβ fluxes",
-}
 
 
-def plot_test2(data: Data, out_dir: "str | Path") -> List[Path]:
-    """Writes Figs 12-14 (one PNG each, a panel per quantity) into ``out_dir``.
+def plot_test2(
+    data: Data,
+    out_dir: "str | Path | None" = None,
+    *,
+    fmt: str = "png",
+    dpi: int = DEFAULT_DPI,
+) -> Figures:
+    """Figs 12-14, one figure each with a panel per quantity (per side for the motors).
 
     A panel whose columns are all missing from ``data`` is left out; a figure with no panel is not
-    written. Returns the written paths.
+    made. Written into ``out_dir`` when given (``fmt`` ``png``/``pdf``/``svg``, ``dpi``); returns
+    file path → Figure.
     """
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    w = _Writer(out_dir, fmt, dpi)
     t = np.asarray(data["t_s"])
-    written: List[Path] = []
-    for fname, panels in _T2_FIGS.items():
+    for stem, (suptitle, panels) in _T2_FIGS.items():
         present = [p for p in panels if any(c in data for c, _, _ in p[2]) and (p[3] is None or p[3] in data)]
         if not present:
             continue
-        ncols = 2
         nrows = (len(present) + 1) // 2
-        fig, axes = plt.subplots(nrows, ncols, figsize=(13, 3.6 * nrows), squeeze=False)
+        fig = Figure(figsize=(13, 3.3 * nrows))
+        axes = fig.subplots(nrows, 2, squeeze=False)
         for ax, (title, ylabel, specs, xcol) in zip(axes.flat, present):
             if xcol is None:
                 _lines(ax, data, t, specs)
@@ -324,9 +386,9 @@ def plot_test2(data: Data, out_dir: "str | Path") -> List[Path]:
                 _finish(ax, "X [m]", ylabel, title, legend=False)
         for ax in list(axes.flat)[len(present):]:
             ax.set_visible(False)
-        fig.suptitle(_T2_TITLES[fname])
-        _save(fig, out / fname, written)
-    return written
+        fig.suptitle(suptitle)
+        w.add(stem, fig)
+    return w.figures
 
 
 # --------------------------------------------------------------------------------------------
@@ -373,7 +435,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     """Entry point of ``python -m evtraction_rs.figures``; returns the exit code."""
     ap = argparse.ArgumentParser(
         prog="python -m evtraction_rs.figures",
-        description="Reproduce the paper's result figures as PNGs (Test 1: Fig. 11; Test 2: Figs 12-14).",
+        description="Reproduce the paper's result figures (Test 1: Fig. 11; Test 2: Figs 12-14).",
     )
     ap.add_argument("scenario", choices=["test1", "test2"], help="which test's figures")
     ap.add_argument("--out", type=Path, default=None, help="output directory (default out/figures/SCENARIO)")
@@ -382,6 +444,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     ap.add_argument("--config", type=Path, default=None, metavar="FILE.toml", help="scenario config file")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="override a config field, e.g. --set control.torque_band_nm=0.25 (repeatable)")
+    ap.add_argument("--format", choices=FORMATS, default="png", dest="fmt",
+                    help="file format: png (default), pdf or svg (vector)")
+    ap.add_argument("--dpi", type=int, default=DEFAULT_DPI, help=f"raster resolution (default {DEFAULT_DPI})")
     ap.add_argument("--write-trace", action="store_true",
                     help="also write metrics.json, trace.csv and trace.mcap of the run into --out")
     args = ap.parse_args(argv)
@@ -409,9 +474,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         print("error: the trace has no t_s column", file=sys.stderr)
         return 2
     if args.scenario == "test1":
-        paths = plot_test1(data, args.out, subtitle=subtitle)
+        paths = plot_test1(data, args.out, subtitle=subtitle, fmt=args.fmt, dpi=args.dpi)
     else:
-        paths = plot_test2(data, args.out)
+        paths = plot_test2(data, args.out, fmt=args.fmt, dpi=args.dpi)
     for p in paths:
         print(f"wrote {p}")
     return 0
