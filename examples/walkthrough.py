@@ -31,8 +31,8 @@ class Settings:
     def __init__(self, quick: bool, out: Path):
         self.out = out
         self.test1 = {} if not quick else {"scenario": {"t_end_s": 0.3, "load_step_s": 0.2}}
-        self.max_per_cell = 30 if quick else 300
-        self.epochs = 3 if quick else 40
+        self.max_per_cell = 30 if quick else 500
+        self.epochs = 3 if quick else 60
 
 
 def step_run_test1(s, ns):
@@ -57,7 +57,7 @@ def step_figure(s, ns):
     the overview is saved on its own."""
     figs = figures.plot_test1(ns["paper"].trace, subtitle="DTNC + MRAS")
     overview = {p.stem: f for p, f in figs.items()}["fig11_test1"]
-    ns["images"].append(save(overview, s.out / "walkthrough-fig11.png"))
+    ns["images"].append(figures.save_small(overview, s.out / "walkthrough-fig11.png"))
     print(f"{len(figs)} figures:", ", ".join(p.stem for p in figs))
 
 
@@ -117,14 +117,7 @@ def step_compare_trained(s, ns):
         print(f"| {name} | {w['speed_error_mean_rad_s']:.3f} | {w['torque_ripple_std_pct']:.2f} | "
               f"{w['switching_frequency_hz']:.0f} |")
     figs = {p.stem: f for p, f in figures.plot_test1(mine.trace, subtitle="DTNC trained here").items()}
-    ns["images"].append(save(figs["fig11b_torque"], s.out / "walkthrough-trained-torque.png"))
-
-
-def save(fig, path: Path) -> Path:
-    """Writes one figure as a small PNG and returns its path."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=70, metadata={"Software": None})
-    return path
+    ns["images"].append(figures.save_small(figs["fig11b_torque"], s.out / "walkthrough-trained-torque.png"))
 
 
 STEPS = [step_run_test1, step_figure, step_reproduce, step_compare_dtc, step_train, step_compare_trained]

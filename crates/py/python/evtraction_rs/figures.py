@@ -17,7 +17,8 @@ sample) unless ``--set output.decimation=N`` says otherwise.
 ``test2`` reproduces Figs 12-14 (Test 2, spec vehicle §6.4): steering, trajectory, velocities and
 yaw rate; accelerations, tyre forces, normal loads and motor speeds; motor and load torques, αβ
 currents and fluxes. Quantities of the four motors are drawn per side (right: M1 front, M2 rear on
-inverter a; left: M3 front, M4 rear on inverter b), one panel each, so no motor hides another.
+inverter a; left: M3 front, M4 rear on inverter b), one panel per side, each motor as its bin
+mean over a translucent min–max band, so no motor hides another.
 
 ``--from-mcap FILE`` plots from a ``trace.mcap`` written by ``sim-cli`` or ``Result.to_mcap``
 instead of running: the file is read back with the PyPI ``mcap`` package (one JSON message per
@@ -40,6 +41,7 @@ write the figures when ``out_dir`` is given and return a dict path → ``matplot
 from __future__ import annotations
 
 import argparse
+import io
 import json
 import sys
 from pathlib import Path
@@ -55,6 +57,8 @@ Figures = Dict[Path, Figure]
 
 #: Default zoom window for the Test 1 current plots [s] (around the 0.4 s load step).
 ZOOM_WINDOW_S = (0.38, 0.42)
+#: Span of the Fig. 11d flux circle, the end of the run [s].
+CIRCLE_S = 0.01
 #: Output formats of ``--format`` and ``fmt=``.
 FORMATS = ("png", "pdf", "svg")
 DEFAULT_DPI = 120
@@ -146,7 +150,6 @@ class _Writer:
         self.figures: Figures = {}
 
     def add(self, stem: str, fig: Figure) -> None:
-        fig.tight_layout()
         name = f"{stem}.{self.fmt}"
         path = Path(name) if self.out is None else self.out / name
         if self.out is not None:
@@ -155,6 +158,49 @@ class _Writer:
             with matplotlib.rc_context({"svg.hashsalt": "evtraction"}):
                 fig.savefig(path, dpi=self.dpi, format=self.fmt, metadata=meta[self.fmt])
         self.figures[path] = fig
+
+
+def _figure(size: Tuple[float, float]) -> Figure:
+    """A figure with constrained layout (titles, suptitle and legends never overlap)."""
+    return Figure(figsize=size, layout="constrained")
+
+
+#: Bins of a min–max envelope (see ``_envelope``).
+ENVELOPE_BINS = 600
+
+
+def _envelope(ax, data: Data, t: np.ndarray, specs: Sequence[Spec]) -> None:
+    """Each signal as its bin mean (line) over a light min–max band, in ``ENVELOPE_BINS`` bins.
+
+    Two nearly equal, noisy signals (the two motors of a side) stay distinguishable: the bands
+    overlap translucently and the mean lines keep their own colour and dash. Short signals are
+    drawn as they are."""
+    for name, label, style in specs:
+        if name not in data:
+            continue
+        y = np.asarray(data[name])
+        k = len(y) // ENVELOPE_BINS
+        if k < 2:
+            ax.plot(t, y, label=label, **style)
+            continue
+        n = k * ENVELOPE_BINS
+        yb = y[:n].reshape(ENVELOPE_BINS, k)
+        tb = t[:n].reshape(ENVELOPE_BINS, k).mean(axis=1)
+        ax.fill_between(tb, yb.min(axis=1), yb.max(axis=1), color=style.get("color"), alpha=0.18, lw=0)
+        ax.plot(tb, yb.mean(axis=1), label=f"{label} (mean, band min–max)", **style)
+
+
+def save_small(fig: Figure, path: "str | Path", dpi: int = 60, colors: int = 64) -> Path:
+    """Writes ``fig`` as a small PNG (``dpi``, a palette of ``colors``) for docs; returns the path."""
+    from PIL import Image
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi, metadata={"Software": None})
+    buf.seek(0)
+    Image.open(buf).convert("RGB").quantize(colors=colors).save(path, optimize=True)
+    return path
 
 
 def _zoom_window(data: Data) -> Tuple[float, float]:
@@ -188,9 +234,9 @@ _T1_TORQUE = [
     ("torque_ref_nm", "T* (reference)", dict(color="C3", lw=1.1, zorder=3)),
     ("load_torque_nm", "T_L (load)", dict(color="k", ls="--", lw=1.3, zorder=4)),
 ]
-_T1_FLUX = [
-    ("flux_wb", "|ψ_s| (true)", dict(color="C0", lw=0.6, alpha=0.55, zorder=1)),
-    ("flux_est_wb", "|ψ̂_s| (estimate)", dict(color="C1", lw=0.6, ls="--", zorder=2)),
+_T1_FLUX = [  # true and estimate as envelopes (bin mean over a min–max band), then the reference
+    ("flux_wb", "|ψ_s| (true)", dict(color="C0", lw=1.4, zorder=2)),
+    ("flux_est_wb", "|ψ̂_s| (estimate)", dict(color="C3", lw=0.9, ls="--", zorder=3)),
     ("flux_ref_wb", "ψ* (MTPA reference)", dict(color="k", lw=1.3, zorder=4)),
 ]
 _T1_IAB = [
@@ -235,7 +281,8 @@ def plot_test1(
         _finish(ax, tl, "torque [N·m]", "(b) electromagnetic torque")
 
     def flux(ax):
-        _lines(ax, data, t, _T1_FLUX)
+        _envelope(ax, data, t, _T1_FLUX[:2])
+        _lines(ax, data, t, _T1_FLUX[2:])
         if "flux_wb" in data:
             f = np.asarray(data["flux_wb"])
             steady = f[t >= min(0.05, 0.5 * t[-1])]
@@ -245,15 +292,19 @@ def plot_test1(
                 ax.set_ylim(min(lo - pad, 0.9 * float(np.median(steady))), hi + pad)
         _finish(ax, tl, "stator flux magnitude [Wb]", "(c) stator flux")
 
+    # The flux circle over the last CIRCLE_S of the run: a few electrical revolutions, so the true
+    # locus and the estimate stay two distinct lines instead of one ring of ripple.
+    last = t >= t[-1] - CIRCLE_S
+
     def circle(ax):
-        if _has(data, "psi_alpha_wb", "psi_beta_wb"):
-            ax.plot(data["psi_alpha_wb"], data["psi_beta_wb"], lw=1.4, color="C0", alpha=0.5,
-                    label="true ψ_s", zorder=1)
-        if _has(data, "psi_alpha_est_wb", "psi_beta_est_wb"):
-            ax.plot(data["psi_alpha_est_wb"], data["psi_beta_est_wb"], lw=0.5, color="C1", ls="--",
-                    label="estimate ψ̂_s", zorder=2)
+        for a, b, label, style in [
+            ("psi_alpha_wb", "psi_beta_wb", "true ψ_s", dict(lw=1.6, color="C0", alpha=0.6, zorder=1)),
+            ("psi_alpha_est_wb", "psi_beta_est_wb", "estimate ψ̂_s", dict(lw=0.9, color="C3", ls="--", zorder=2)),
+        ]:
+            if _has(data, a, b):
+                ax.plot(np.asarray(data[a])[last], np.asarray(data[b])[last], label=label, **style)
         ax.set_aspect("equal", adjustable="datalim")
-        _finish(ax, "ψ_sα [Wb]", "ψ_sβ [Wb]", "(d) αβ stator flux")
+        _finish(ax, "ψ_sα [Wb]", "ψ_sβ [Wb]", f"(d) αβ stator flux — last {1e3 * CIRCLE_S:.0f} ms")
 
     def iab(ax, mask=None, title="(e) αβ stator currents"):
         _lines(ax, data, t, _T1_IAB, mask)
@@ -270,7 +321,7 @@ def plot_test1(
         ("fig11c_flux", flux, (7, 4)),
         ("fig11d_flux_circle", circle, (5.5, 5.5)),
     ]:
-        fig = Figure(figsize=size)
+        fig = _figure(size)
         draw(fig.subplots())
         w.add(stem, fig)
 
@@ -278,14 +329,14 @@ def plot_test1(
         ("fig11e_currents_alphabeta", iab, "(e) αβ stator currents"),
         ("fig11f_phase_currents", iabc, "(f) phase currents"),
     ]:
-        fig = Figure(figsize=(8, 6.5))
+        fig = _figure((8, 6.5))
         a_full, a_zoom = fig.subplots(2, 1)
         draw(a_full, None, title)
         a_full.axvspan(z0, z1, color="0.85", zorder=0)
         draw(a_zoom, zmask, title + zoom_title)
         w.add(stem, fig)
 
-    fig = Figure(figsize=(13, 11))
+    fig = _figure((13, 11))
     axes = fig.subplots(3, 2)
     speed(axes[0, 0])
     torque(axes[0, 1])
@@ -318,26 +369,26 @@ def _one(col: str, label: str) -> List[Spec]:
     return [(col, label, dict(color="C0"))]
 
 
-# A panel: (title, y label, specs, x column or None for time). A per-motor quantity gives one
-# panel per side, in one row.
-Panel = Tuple[str, str, List[Spec], Optional[str]]
+# A panel: (title, y label, specs, x column or None for time, drawn as envelopes). A per-motor
+# quantity gives one panel per side, in one row, the two motors of the side as envelopes.
+Panel = Tuple[str, str, List[Spec], Optional[str], bool]
 
 
 def _per_side(title: str, ylabel: str, field: str) -> List[Panel]:
-    return [(f"{title} — {side}", ylabel, _side(field, motors), None) for side, motors in _SIDES]
+    return [(f"{title} — {side}", ylabel, _side(field, motors), None, True) for side, motors in _SIDES]
 
 
 _T2_FIGS: Dict[str, Tuple[str, List[Panel]]] = {
     "fig12_test2": ("Fig. 12 — Test 2: steering, trajectory, velocities, yaw rate", [
-        ("(a) steering angle", "δ [rad]", _one("steer_rad", "δ"), None),
-        ("(b) trajectory", "Y [m]", _one("y_m", "path"), "x_m"),
-        ("(c) longitudinal velocity", "v_x [m/s]", _one("vx_m_s", "v_x"), None),
-        ("(d) lateral velocity", "v_y [m/s]", _one("vy_m_s", "v_y"), None),
-        ("(e) yaw rate", "r [rad/s]", _one("yaw_rate_rad_s", "r"), None),
+        ("(a) steering angle", "δ [rad]", _one("steer_rad", "δ"), None, False),
+        ("(b) trajectory", "Y [m]", _one("y_m", "path"), "x_m", False),
+        ("(c) longitudinal velocity", "v_x [m/s]", _one("vx_m_s", "v_x"), None, False),
+        ("(d) lateral velocity", "v_y [m/s]", _one("vy_m_s", "v_y"), None, False),
+        ("(e) yaw rate", "r [rad/s]", _one("yaw_rate_rad_s", "r"), None, False),
     ]),
     "fig13_test2": ("Fig. 13 — Test 2: accelerations, tyre forces, motor speeds", [
-        ("(a) longitudinal acceleration", "a_x [m/s²]", _one("ax_m_s2", "a_x"), None),
-        ("(b) lateral acceleration", "a_y [m/s²]", _one("ay_m_s2", "a_y"), None),
+        ("(a) longitudinal acceleration", "a_x [m/s²]", _one("ax_m_s2", "a_x"), None, False),
+        ("(b) lateral acceleration", "a_y [m/s²]", _one("ay_m_s2", "a_y"), None, False),
         *_per_side("(c) traction forces", "F_x [N]", "fx_n"),
         *_per_side("(d) lateral forces", "F_y [N]", "fy_n"),
         *_per_side("(e) normal forces", "F_z [N]", "fz_n"),
@@ -361,7 +412,7 @@ def plot_test2(
     fmt: str = "png",
     dpi: int = DEFAULT_DPI,
 ) -> Figures:
-    """Figs 12-14, one figure each with a panel per quantity (per side for the motors).
+    """Figs 12-14, one figure each with a panel per quantity (per side for the motors, as envelopes).
 
     A panel whose columns are all missing from ``data`` is left out; a figure with no panel is not
     made. Written into ``out_dir`` when given (``fmt`` ``png``/``pdf``/``svg``, ``dpi``); returns
@@ -374,11 +425,11 @@ def plot_test2(
         if not present:
             continue
         nrows = (len(present) + 1) // 2
-        fig = Figure(figsize=(13, 3.3 * nrows))
+        fig = _figure((13, 3.3 * nrows))
         axes = fig.subplots(nrows, 2, squeeze=False)
-        for ax, (title, ylabel, specs, xcol) in zip(axes.flat, present):
+        for ax, (title, ylabel, specs, xcol, envelope) in zip(axes.flat, present):
             if xcol is None:
-                _lines(ax, data, t, specs)
+                (_envelope if envelope else _lines)(ax, data, t, specs)
                 _finish(ax, "time t [s]", ylabel, title, legend=len(specs) > 1)
             else:
                 _lines(ax, data, np.asarray(data[xcol]), specs)
