@@ -107,7 +107,9 @@ def step_compare_trained(s, ns):
     """## 6. Drive Test 1 with it and compare
 
     The trained network replaces the committed one (`dtnc_weights=`); the speed loop, observer
-    and plant are unchanged."""
+    and plant are unchanged. Its torque (below) shows what a short training leaves: spikes during
+    the ramp that the committed network, trained to the trainlm stop on 2000 samples per cell,
+    does not have (Fig. 11b above)."""
     mine = ev.run("test1", dtnc_weights=ns["weights"], output={"decimation": 1}, **s.test1)
     rows = [("DTNC (committed)", ns["paper"]), ("DTC", ns["dtc"]), ("DTNC (trained here)", mine)]
     print("| controller | speed error [rad/s] | torque ripple σ [%] | switching [Hz] |")
@@ -134,9 +136,9 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="short horizons and training (CI)")
     ap.add_argument("--render", type=Path, metavar="FILE.md", help="write the walk-through as markdown")
-    ap.add_argument("--out", type=Path, default=None, help="figure directory (default: next to --render, else out/)")
+    ap.add_argument("--out", type=Path, default=None, help="figure directory (default: img/ next to --render, else out/)")
     args = ap.parse_args(argv)
-    out = args.out or (args.render.parent if args.render else Path("out"))
+    out = args.out or (args.render.parent / "img" if args.render else Path("out"))
     s = Settings(args.quick, out)
     ns = {"images": []}
     md = [textwrap.dedent(__doc__.split("\n\n")[0]).replace("A walk-through", "# A walk-through", 1), ""]
@@ -151,7 +153,7 @@ def main(argv=None) -> int:
         text = buf.getvalue()
         sys.stdout.write(text)
         print(f"  [{fn.__name__}: {time.perf_counter() - t0:.1f} s]", file=sys.stderr)
-        md += [textwrap.dedent(fn.__doc__).strip(), "", "```python", _body(fn), "```", ""]
+        md += [inspect.cleandoc(fn.__doc__), "", "```python", _body(fn), "```", ""]
         if text.strip():
             md += (["", text.strip(), ""] if text.lstrip().startswith("|") else ["```text", text.strip(), "```", ""])
         for img in ns["images"][shown:]:

@@ -37,7 +37,7 @@ struct Common {
 #[derive(Subcommand)]
 enum Cmd {
     /// Test 1 (spec §8.1): one motor, ramp to 400 rad/s, load 15 → 20 N·m at 0.4 s, 1.0 s.
-    /// Writes metrics.json, trace.csv and trace.mcap into --out (default out/test1).
+    /// Writes config.toml, metrics.json, trace.csv and trace.mcap into --out (default out/test1).
     Test1 {
         /// Switching controller (overrides control.controller; default dtnc, the paper's).
         #[arg(long, value_enum)]
@@ -53,8 +53,8 @@ enum Cmd {
         common: Common,
     },
     /// Test 2 (spec vehicle §6.2/§6.3): four in-wheel motors on two shared inverters (master–slave
-    /// DTC), electric differential, right then left turn, 24 s. Writes metrics.json, trace.csv and
-    /// trace.mcap into --out (default out/test2).
+    /// DTC), electric differential, right then left turn, 24 s. Writes config.toml, metrics.json,
+    /// trace.csv and trace.mcap into --out (default out/test2).
     Test2 {
         /// Scenario variant (overrides scenario.variant): paper (from rest, 2 m/s) or hs (20 m/s).
         #[arg(long, value_enum)]

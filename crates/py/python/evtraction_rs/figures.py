@@ -150,6 +150,9 @@ class _Writer:
         self.figures: Figures = {}
 
     def add(self, stem: str, fig: Figure) -> None:
+        # Tight layout below the suptitle (0.45 in kept for it), so no panel title runs into it.
+        top = 1.0 - 0.45 / fig.get_figheight() if fig.get_suptitle() else 1.0
+        fig.tight_layout(rect=(0.0, 0.0, 1.0, top))
         name = f"{stem}.{self.fmt}"
         path = Path(name) if self.out is None else self.out / name
         if self.out is not None:
@@ -161,8 +164,8 @@ class _Writer:
 
 
 def _figure(size: Tuple[float, float]) -> Figure:
-    """A figure with constrained layout (titles, suptitle and legends never overlap)."""
-    return Figure(figsize=size, layout="constrained")
+    """A figure (laid out by ``_Writer.add``)."""
+    return Figure(figsize=size)
 
 
 #: Bins of a min–max envelope (see ``_envelope``).
