@@ -17,8 +17,9 @@ fn main() {
     let commit =
         git(&["rev-parse", "HEAD"]).filter(|c| c.len() == 40 && c.bytes().all(|b| b.is_ascii_hexdigit()));
     if commit.is_some() {
-        // Re-run when HEAD moves: HEAD itself (a detached checkout) and the branch it names.
-        let mut watched = vec!["HEAD".to_string()];
+        // Re-run when HEAD moves: HEAD itself (a detached checkout), the branch it names, and
+        // packed-refs (where the branch lives once packed).
+        let mut watched = vec!["HEAD".to_string(), "packed-refs".to_string()];
         if let Some(branch) = git(&["symbolic-ref", "-q", "HEAD"]) {
             watched.push(branch);
         }

@@ -166,8 +166,10 @@ impl RunResult {
         )
     }
 
-    /// Writes the kept rows as MCAP (JSON messages, one JSON Schema per channel, log_time in ns),
-    /// the file Foxglove opens. Raises ``OutputError`` if the file cannot be written.
+    /// Writes the kept rows as MCAP (JSON messages, one JSON Schema per channel, log_time in ns,
+    /// LZ4-compressed chunks with indexes and a summary, and the Metadata record ``evtraction``
+    /// holding ``metadata``), the file Foxglove opens. Raises ``OutputError`` if the file cannot
+    /// be written.
     fn to_mcap(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
         self.write(py, move |o| output::write_mcap(&path, o, schema_prefix(o)))
     }
