@@ -37,7 +37,7 @@ struct Common {
 #[derive(Subcommand)]
 enum Cmd {
     /// Test 1 (spec §8.1): one motor, ramp to 400 rad/s, load 15 → 20 N·m at 0.4 s, 1.0 s.
-    /// Writes metrics.json, trace.csv and trace.mcap into --out (default out/test1).
+    /// Writes config.toml, metrics.json, trace.csv and trace.mcap into --out (default out/test1).
     Test1 {
         /// Switching controller (overrides control.controller; default dtnc, the paper's).
         #[arg(long, value_enum)]
@@ -53,8 +53,8 @@ enum Cmd {
         common: Common,
     },
     /// Test 2 (spec vehicle §6.2/§6.3): four in-wheel motors on two shared inverters (master–slave
-    /// DTC), electric differential, right then left turn, 24 s. Writes metrics.json, trace.csv and
-    /// trace.mcap into --out (default out/test2).
+    /// DTC), electric differential, right then left turn, 24 s. Writes config.toml, metrics.json,
+    /// trace.csv and trace.mcap into --out (default out/test2).
     Test2 {
         /// Scenario variant (overrides scenario.variant): paper (from rest, 2 m/s) or hs (20 m/s).
         #[arg(long, value_enum)]
@@ -212,7 +212,7 @@ fn controller_kind(c: ControllerArg) -> ControllerKind {
 
 fn test1_config(common: &Common) -> Result<Test1Config> {
     let (text, ov) = config_source(common, Vec::new())?;
-    config::load_toml(&text, &ov)
+    config::load_test1(&text, &ov)
 }
 
 /// Creates `dir` (and its parents).
@@ -279,7 +279,7 @@ fn cmd_test2(variant: Option<Test2VariantArg>, common: Common) -> Result {
 fn cmd_robustness(controller: ControllerArg, common: Common) -> Result {
     let (text, mut ov) = config_source(&common, Vec::new())?;
     ov.insert(0, override_of("control.controller", controller_kind(controller)));
-    let cfg: Test1Config = config::load_toml(&text, &ov)?;
+    let cfg: Test1Config = config::load_test1(&text, &ov)?;
     if common.print_config {
         cfg.validate()?;
         print!("{}", config::to_toml(&cfg));
