@@ -8,15 +8,14 @@
 
 use evtraction::config::{ControllerKind, SpeedSource, Test1Config};
 use evtraction::test1;
-use evtraction::test2::{Test2Config, Variant};
 use serde_json::Value;
 
 /// (name, sha256 of the full trace byte stream).
 const DIGESTS: [(&str, &str); 4] = [
     ("test1_paper", "49798fdd72e658c36b5e8545d7c217ac7b21df44dc7d906d1548b2c683fc3726"),
     ("test1_dtc_encoder", "0eddcfac3d1cb4d96ba6e3574941bf75478c080d9bb091f21b28288c58b66ff9"),
-    ("test2_paper", "8edac1a2c823b00ef2d3540716e5f1b01861f31b262f6536a49a587b9dbb9904"),
-    ("test2_hs", "554e951efe435c7566b8b4ebe26038a6ec4a6adcfcef47c22fb29f8f34beb7e8"),
+    ("test2_paper", "5f9a7cfc259bdaacd20ec117ac61db3551eaf63738521785fb66566616780f77"),
+    ("test2_hs", "1821705027c371f433999656b5892f0e1d796040eb766d1a2af3b7bcec195fdb"),
 ];
 
 fn pinned(name: &str) -> &'static str {
@@ -88,6 +87,6 @@ fn test2_paper_is_pinned() {
 
 #[test]
 fn test2_hs_is_pinned() {
-    let (m, _) = evtraction::test2::run(Test2Config::preset(Variant::Hs)).unwrap();
-    check("test2_hs", &m, &m.trace_sha256);
+    let (m, _) = crate::test2::hs();
+    check("test2_hs", m, &m.trace_sha256);
 }

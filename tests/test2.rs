@@ -2,15 +2,50 @@
 //! inverters, and the master–slave rule on a two-machine bench.
 
 use dtc::pair::{MasterRule, PairDrive, PairInputs, PairSettings, PairSpeedSource};
-use evtraction::config::ObserverConfig;
+use evtraction::config::{ObserverConfig, SpeedSource};
+use evtraction::test2::vehicle::scenario::sanity as sv;
 use evtraction::test2::{self, Test2Config, Test2Metrics, Variant};
 use pmsm::{AlphaBeta, Machine, MachineState, MechParams, MotorParams, rk4_step};
 use std::sync::OnceLock;
 
-/// The full 24 s `test2.paper` run, shared by the tests below (it is the expensive part).
-pub(crate) fn paper() -> &'static (Test2Metrics, evtraction::trace::Trace) {
-    static RUN: OnceLock<(Test2Metrics, evtraction::trace::Trace)> = OnceLock::new();
-    RUN.get_or_init(|| test2::run(Test2Config::preset(Variant::Paper)).expect("test2.paper runs"))
+type Run = (Test2Metrics, evtraction::trace::Trace);
+
+/// A full 24 s run of a variant with a speed source (the expensive part), once per test binary.
+fn cached(cell: &'static OnceLock<Run>, variant: Variant, source: SpeedSource) -> &'static Run {
+    cell.get_or_init(|| {
+        let mut cfg = Test2Config::preset(variant);
+        cfg.control.speed_source = source;
+        test2::run(cfg).expect("test2 runs")
+    })
+}
+
+/// `test2.paper`, sensorless (the default).
+pub(crate) fn paper() -> &'static Run {
+    static RUN: OnceLock<Run> = OnceLock::new();
+    cached(&RUN, Variant::Paper, SpeedSource::Mras)
+}
+
+/// `test2.paper` with the encoder speed source.
+fn paper_encoder() -> &'static Run {
+    static RUN: OnceLock<Run> = OnceLock::new();
+    cached(&RUN, Variant::Paper, SpeedSource::Encoder)
+}
+
+/// `test2.hs`, sensorless (the default).
+pub(crate) fn hs() -> &'static Run {
+    static RUN: OnceLock<Run> = OnceLock::new();
+    cached(&RUN, Variant::Hs, SpeedSource::Mras)
+}
+
+/// `test2.hs` with the encoder speed source.
+fn hs_encoder() -> &'static Run {
+    static RUN: OnceLock<Run> = OnceLock::new();
+    cached(&RUN, Variant::Hs, SpeedSource::Encoder)
+}
+
+/// `|got − want| ≤ tol`, with the quantity named in the message.
+fn near(what: &str, got: f64, want: f64, tol: f64) {
+    assert!((got - want).abs() <= tol, "{what}: {got} (spec {want} ± {tol})");
 }
 
 #[test]
@@ -67,7 +102,7 @@ fn test2_paper_speed_turns_and_shared_inverters() {
     for inv in &m.inverters {
         assert!(inv.slave_speed_diff_max_rad_s > 0.0 && inv.slave_speed_diff_max_rad_s < 0.1, "{inv:?}");
         assert_eq!(inv.slave_speed_diff_std_per_second_rad_s.len(), 24);
-        assert!(inv.master_switches > 0 && (1..=4).contains(&inv.master_final));
+        assert!((1..=4).contains(&inv.master_final));
     }
     // Decision 3: the front motors are master during the launch.
     assert!(m.launch.front_master_fraction.iter().all(|f| *f > 0.5), "{:?}", m.launch);
@@ -113,6 +148,7 @@ fn pair_bench(loads: [f64; 2], initial_master: usize, source: PairSpeedSource) -
         angle_hysteresis_rad: 1f64.to_radians(),
         speed_hysteresis_rad_s: 0.05,
         torque_hysteresis_nm: 1.0,
+        selection_filter_tau_s: 0.05,
         dwell_steps: 50,
         initial_master,
         v_dc_v: 400.0,
@@ -156,5 +192,155 @@ fn master_is_the_more_loaded_machine() {
             // damped, §2.3) but stays in step.
             assert!((w[0] - 40.0).abs() < 5.0 && (w[1] - 40.0).abs() < 5.0, "{loads:?} {src:?} {w:?}");
         }
+    }
+}
+
+/// Vehicle §6.5 #2 and #3 (v1.2, the coupled shared-inverter drive), encoder and sensorless: the
+/// launch at T_max (a_x over 0.5–2 s = 0.453 ± 0.004, v_x(2 s) ≈ 0.91, 0.99 v* at 4.36 ± 0.1 s, the
+/// slave within 0.1 N·m of the master) and the longitudinal load transfer (fronts 4242, rears
+/// 3420 ± 5 N; the front loses what the rear gains).
+#[test]
+fn test2_launch_and_load_transfer_match_the_coupled_drive() {
+    for (name, (m, _)) in [("encoder", paper_encoder()), ("sensorless", paper())] {
+        let l = &m.launch;
+        near(&format!("{name} a_x"), l.ax_mean_mps2, sv::COUPLED_LAUNCH_AX_MPS2, 0.004);
+        near(&format!("{name} v_x(2 s)"), l.vx_at_2s_mps, sv::COUPLED_VX_AT_2S_MPS, 0.01);
+        near(&format!("{name} t_99"), l.t_99pct_s, sv::COUPLED_T99_S, 0.1);
+        for side in 0..2 {
+            let (f, r) = (l.torque_mean_nm[2 * side], l.torque_mean_nm[2 * side + 1]);
+            assert!(f > 65.0 && r > 65.0 && (f - r).abs() < 0.1, "{name} launch torques {f} {r}");
+            near(&format!("{name} front F_z"), l.fz_mean_n[2 * side], sv::COUPLED_LAUNCH_FZ_N.0, 5.0);
+            near(&format!("{name} rear F_z"), l.fz_mean_n[2 * side + 1], sv::COUPLED_LAUNCH_FZ_N.1, 5.0);
+            let lost = l.static_fz_n[2 * side] - l.fz_mean_n[2 * side];
+            let gained = l.fz_mean_n[2 * side + 1] - l.static_fz_n[2 * side + 1];
+            assert!((lost - gained).abs() < 1e-6 * lost, "{name}: front −{lost} N, rear +{gained} N");
+        }
+    }
+}
+
+/// Vehicle §6.5 #4 (v1.2): the straight split after 5 s of hold, front 11.39, rear 11.38 N·m (± 0.1
+/// with the encoder, ± 0.2 sensorless), side total 22.77 ± 0.5; Test 2-HS front 22.0, rear 19.2
+/// (± 0.3, encoder).
+#[test]
+fn test2_straight_split_matches_the_coupled_drive() {
+    for (name, (m, _), tol) in [("encoder", paper_encoder(), 0.1), ("sensorless", paper(), 0.2)] {
+        let t = m.straight.torque_mean_nm;
+        let (tf, tr) = sv::COUPLED_STRAIGHT_TORQUE_2MPS_NM;
+        for side in 0..2 {
+            near(&format!("{name} front"), t[2 * side], tf, tol);
+            near(&format!("{name} rear"), t[2 * side + 1], tr, tol);
+            near(&format!("{name} side total"), t[2 * side] + t[2 * side + 1], 22.77, 0.5);
+        }
+    }
+    let t = hs_encoder().0.straight.torque_mean_nm;
+    let (tf, tr) = sv::COUPLED_STRAIGHT_TORQUE_HS_NM;
+    for side in 0..2 {
+        near("2-HS front", t[2 * side], tf, 0.3);
+        near("2-HS rear", t[2 * side + 1], tr, 0.3);
+    }
+}
+
+/// Vehicle §6.5 #13 (v1.2, encoder): in each turn hold the front and rear torques of a side are
+/// equal within 0.3 N·m, the front-minus-rear tyre force is ≈ −9.6 ± 1 N (the rolling-resistance
+/// difference over R_w), and the master stays below T_max.
+#[test]
+fn test2_turn_holds_share_the_side_torque() {
+    let (m, _) = paper_encoder();
+    for t in &m.turns {
+        for side in 0..2 {
+            let (f, r) = (2 * side, 2 * side + 1);
+            assert!((t.torque_mean_nm[f] - t.torque_mean_nm[r]).abs() < 0.3, "{t:?}");
+            near(
+                &format!("{} turn F_x front − rear", t.direction),
+                t.fx_mean_n[f] - t.fx_mean_n[r],
+                sv::COUPLED_HOLD_FRONT_MINUS_REAR_FX_N,
+                1.0,
+            );
+        }
+        assert!(t.torque_abs_max_nm < 65.55, "{t:?}");
+    }
+}
+
+/// Vehicle §6.5 #14 (v1.2): master selection is calm, in both variants — with the encoder at most
+/// one change per inverter, sensorless at most 10, and the sensorless straight split within
+/// ± 0.2 N·m of the encoder split.
+#[test]
+fn test2_master_selection_is_calm() {
+    for (variant, (enc, _), (mras, _)) in [("paper", paper_encoder(), paper()), ("hs", hs_encoder(), hs())] {
+        for (e, s) in enc.inverters.iter().zip(&mras.inverters) {
+            assert!(e.master_switches <= 1, "{variant} encoder {}: {}", e.side, e.master_switches);
+            assert!(s.master_switches <= 10, "{variant} sensorless {}: {}", s.side, s.master_switches);
+        }
+        for i in 0..4 {
+            let (e, s) = (enc.straight.torque_mean_nm[i], mras.straight.torque_mean_nm[i]);
+            near(&format!("{variant} sensorless M{} against the encoder", i + 1), s, e, 0.2);
+        }
+    }
+}
+
+/// Vehicle Decision 10 (speed-loop inertia J_loop = 35.06 kg·m² at road speed): in Test 2-HS the
+/// torque command is steady in the straight (σ(T*) ≤ 1 N·m with the encoder, no limit cycle of the
+/// lightly damped wheel mode), and the speed holds 20 m/s.
+#[test]
+fn test2_hs_speed_loop_has_no_limit_cycle() {
+    let (m, _) = hs_encoder();
+    for sd in m.straight.torque_ref_std_nm {
+        assert!(sd <= 1.0, "σ(T*) = {sd} N·m: {:?}", m.straight);
+    }
+    assert!((m.straight.speed_mean_mps - 20.0).abs() < 0.02, "{:?}", m.straight);
+}
+
+/// Vehicle §6.5 #15: no swing-mode growth in any of the four runs — the slave speed difference
+/// stays small after the launch and its per-second spread does not grow over the run.
+#[test]
+fn test2_no_swing_mode_growth() {
+    for (name, (m, _)) in [
+        ("paper encoder", paper_encoder()),
+        ("paper sensorless", paper()),
+        ("hs encoder", hs_encoder()),
+        ("hs sensorless", hs()),
+    ] {
+        for inv in &m.inverters {
+            assert!(inv.slave_speed_diff_max_after_1s_rad_s < 0.1, "{name} {inv:?}");
+            assert!(
+                inv.swing_growth_rate_per_s < 0.05,
+                "{name} {}: λ = {}",
+                inv.side,
+                inv.swing_growth_rate_per_s
+            );
+            assert!(inv.swing_frequency_hz > 0.0 && inv.swing_rms_rad_s < 0.01, "{name} {inv:?}");
+        }
+    }
+}
+
+/// Vehicle §6.5 (v1.2) slow relaxation, a long test (`cargo test -p evtraction-tests --release --
+/// --ignored relaxation`, ≈ 10⁷ control steps): holding 2 m/s straight for 200 s with the encoder,
+/// the split moves from ≈ 11.39/11.38 N·m toward the F_z-proportional 12.81/9.96 N·m of the locked
+/// wheels; at 195–200 s it agrees with the independent one-side run
+/// `shared_inverter_side_relaxation.csv` (12.18/10.59 N·m at 200 s) within 0.3 N·m.
+#[test]
+#[ignore = "long: 200 s of simulated time"]
+fn test2_straight_split_relaxes_toward_the_locked_split() {
+    let mut cfg = Test2Config::preset(Variant::Paper);
+    cfg.control.speed_source = SpeedSource::Encoder;
+    cfg.scenario.peak_steer_rad = Some(0.0);
+    cfg.scenario.t_end_s = 200.0;
+    cfg.scenario.straight_window_s = [195.0, 200.0];
+    cfg.output.decimation = 1000;
+    let (m, _) = test2::run(cfg).expect("relaxation run");
+    let (_, rows) = evtraction_tests::read_csv(
+        &evtraction_tests::reference_dir().join("shared_inverter_side_relaxation.csv"),
+    );
+    // Columns: t, …, T_front (6), T_rear (7); mean over the reference samples in [195, 200] s.
+    let w: Vec<&Vec<f64>> = rows.iter().filter(|r| (195.0..=200.0).contains(&r[0])).collect();
+    let mean = |c: usize| w.iter().map(|r| r[c]).sum::<f64>() / w.len() as f64;
+    let (ref_f, ref_r) = (mean(6), mean(7));
+    let t = m.straight.torque_mean_nm;
+    for side in 0..2 {
+        let (f, r) = (t[2 * side], t[2 * side + 1]);
+        near("front at 195–200 s", f, ref_f, 0.3);
+        near("rear at 195–200 s", r, ref_r, 0.3);
+        // Moving toward 12.81/9.96 from the 5–6 s split (0.01 N·m apart).
+        assert!(f - r > 1.0 && f < 12.81 && r > 9.96, "split {f}/{r}");
     }
 }

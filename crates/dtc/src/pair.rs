@@ -8,11 +8,12 @@
 //! R_s∫(i_1 − i_2) dt), so a change of master is bumpless: the controller simply receives the new
 //! master's estimate and speed, and its speed-loop integrators are kept.
 //!
-//! Master selection (§2.3, Decision "Master–slave" of the motor spec), with a hysteresis and a
-//! minimum dwell between changes:
-//! * [`MasterRule::LoadAngle`] (default): Δθ = wrap(θ̂_e,1 − θ̂_e,2) [rad] from each machine's angle;
-//!   in motoring (T* ≥ 0) the machine whose rotor lags most (larger load angle) is master:
-//!   Δθ < −h ⇒ 1, Δθ > +h ⇒ 2; in braking the sign is flipped;
+//! Master selection (§2.3, Decision "Master–slave" of the motor spec), on a low-passed signal, with
+//! a hysteresis and a minimum dwell between changes:
+//! * [`MasterRule::LoadAngle`] (default): Δθ = wrap(θ̂_e,1 − θ̂_e,2) [rad] from each machine's angle,
+//!   low-passed to Δθ_f (see [`SelectionFilter`]); in motoring (T*_f ≥ 0, the low-passed T*) the
+//!   machine whose rotor lags most (larger load angle) is master: Δθ_f < −h ⇒ 1, Δθ_f > +h ⇒ 2;
+//!   in braking the sign is flipped;
 //! * [`MasterRule::LowerSpeed`]: the lower estimated speed [rad/s] is master in motoring (higher in
 //!   braking);
 //! * [`MasterRule::LargerLoadTorque`]: the larger estimated load torque
@@ -73,6 +74,9 @@ pub struct PairSettings<T> {
     pub speed_hysteresis_rad_s: T,
     /// Load-torque hysteresis for [`MasterRule::LargerLoadTorque`] [N·m].
     pub torque_hysteresis_nm: T,
+    /// Time constant τ_ms [s] of the first-order low-pass on the selection signal
+    /// ([`SelectionFilter`]); 0 = no filter. Test 2 default 0.05 s.
+    pub selection_filter_tau_s: T,
     /// Minimum dwell between master changes, in control steps (1 ms = 50 steps at 20 µs).
     pub dwell_steps: u64,
     /// Master at k = 0 (0 or 1).
@@ -118,8 +122,61 @@ pub struct PairOutput<T> {
     /// Per-machine speed through the MRAS's 2 ms low-pass (the true speed with encoders) [rad/s];
     /// used by the speed-based master rules.
     pub speed_filtered: [T; 2],
+    /// The low-passed selection signal the rule compared with its hysteresis at step k, for
+    /// machines 0 and 1: Δθ_f = low-pass of wrap(θ_e,0 − θ_e,1) [rad] ([`MasterRule::LoadAngle`]),
+    /// of Ω_0 − Ω_1 [rad/s] or of T̂_L,1 − T̂_L,0 [N·m]; positive favours machine 1 in motoring (not
+    /// yet flipped for braking).
+    pub master_signal: T,
     /// True if the master changed at this step.
     pub master_changed: bool,
+}
+
+/// First-order low-pass of the master-selection signals (motor-control §2.3, vehicle §6.5 #14).
+///
+/// Backward-Euler discretisation of τ ẋ_f = x − x_f with the control period T_s:
+///
+/// ```text
+///   x_f(k) = x_f(k−1) + a·(x(k) − x_f(k−1)),   a = T_s/(τ + T_s)   (a = 1 for τ = 0)
+/// ```
+///
+/// started at x_f(0) = x(0), so a filter changes nothing in a steady state. [`PairDrive`] runs two
+/// of them with the same τ_ms (`selection_filter_tau_s`):
+/// * on the rule's signal (Δθ [rad] for [`MasterRule::LoadAngle`]), compared with the hysteresis;
+/// * on T* [N·m], whose sign s = sign(T*_f) says motoring (+1) or braking (−1) and so flips the
+///   rule. This one is what makes the selection calm sensorless: the MRAS angles are good (Δθ̂
+///   within ≈ 0.02° of the true Δθ in Test 2), but the sensorless speed loop's T* is noisy and
+///   crossed zero every few control steps (it banged between ±T_max with the 2 ms speed filter),
+///   so the braking rule picked the other machine at every dwell expiry: ≈ 17 000 changes in
+///   24 s. The mean torque, and hence sign(T*_f), is that of a slow mechanical quantity.
+///
+/// τ_ms = 50 ms: the noise of T* (σ ≈ 11 N·m about an 11 N·m mean at 2 m/s sensorless) and of Δθ
+/// is averaged over ≈ 2500 control steps, while a real change of load or of the torque's sign
+/// (vehicle time scales of 0.1–1 s) is followed within ≈ 3τ = 0.15 s (the asymmetric-load bench
+/// test). With the encoder the signals are smooth and the filter only delays a change by ≈ τ.
+/// Δθ is filtered unwrapped: for a synchronous pair it stays far from ±π.
+#[derive(Clone, Copy, Debug)]
+pub struct SelectionFilter<T> {
+    a: T,
+    state: Option<T>,
+}
+
+impl<T: Real> SelectionFilter<T> {
+    /// A filter of time constant `tau_s` [s] at control period `ts_s` [s] (τ ≤ 0: pass-through).
+    pub fn new(tau_s: T, ts_s: T) -> Self {
+        let a = if tau_s > T::ZERO { ts_s / (tau_s + ts_s) } else { T::ONE };
+        Self { a, state: None }
+    }
+
+    /// Takes x(k), returns x_f(k).
+    #[inline]
+    pub fn update(&mut self, x: T) -> T {
+        let y = match self.state {
+            None => x,
+            Some(prev) => prev + self.a * (x - prev),
+        };
+        self.state = Some(y);
+        y
+    }
 }
 
 /// One inverter, two machines, one DTC on the master (spec motor-control §2.3).
@@ -134,6 +191,9 @@ pub struct PairDrive<T: Real> {
     ts: T,
     inertia: T,
     friction: T,
+    filter: SelectionFilter<T>,
+    torque_filter: SelectionFilter<T>,
+    torque_ref_filtered: T,
     master: usize,
     last_change: Option<u64>,
     switches: u32,
@@ -159,6 +219,9 @@ impl<T: Real> PairDrive<T> {
             ts: T::from_f64(d.ts),
             inertia: T::from_f64(d.smc.inertia_kgm2),
             friction: T::from_f64(d.smc.friction_nms),
+            filter: SelectionFilter::new(set.selection_filter_tau_s, T::from_f64(d.ts)),
+            torque_filter: SelectionFilter::new(set.selection_filter_tau_s, T::from_f64(d.ts)),
+            torque_ref_filtered: T::ZERO,
             master: set.initial_master.min(1),
             last_change: None,
             switches: 0,
@@ -177,6 +240,7 @@ impl<T: Real> PairDrive<T> {
     /// are not touched. Call before the first [`Self::update`].
     pub fn preset_speed_loop(&mut self, speed_mech: T, torque_ref: T) {
         self.last_torque_ref = self.ctrl.preset_speed_loop(speed_mech, torque_ref);
+        self.torque_ref_filtered = self.torque_filter.update(self.last_torque_ref);
     }
 
     /// The last T* [N·m].
@@ -199,69 +263,56 @@ impl<T: Real> PairDrive<T> {
         self.v_prev
     }
 
-    fn select_master(&mut self, out: &PairOutput<T>) -> bool {
-        if let Some(k0) = self.last_change
-            && self.k < k0 + self.set.dwell_steps
-        {
-            return false;
-        }
-        let motoring = self.last_torque_ref >= T::ZERO;
-        let sgn = if motoring { T::ONE } else { -T::ONE };
-        // `want`: +1 ⇒ machine 0 should be master, −1 ⇒ machine 1, 0 ⇒ keep.
-        let want = match self.set.rule {
-            MasterRule::LoadAngle => {
-                // Δθ < 0: rotor 0 lags rotor 1 (larger load angle in motoring).
-                let d = sgn * wrap_pi(out.theta_elec[0] - out.theta_elec[1]);
-                let h = self.set.angle_hysteresis_rad;
-                if d < -h {
-                    1
-                } else if d > h {
-                    -1
-                } else {
-                    0
-                }
-            }
-            MasterRule::LowerSpeed => {
-                let d = sgn * (out.speed_filtered[0] - out.speed_filtered[1]);
-                let h = self.set.speed_hysteresis_rad_s;
-                if d < -h {
-                    1
-                } else if d > h {
-                    -1
-                } else {
-                    0
-                }
-            }
+    /// The raw selection signal of the rule at step k, positive when machine 0 should **not** be
+    /// master in motoring: Δθ = wrap(θ_e,0 − θ_e,1) [rad] (load angle; Δθ > 0: rotor 1 lags),
+    /// Ω_0 − Ω_1 [rad/s] (lower speed), T̂_L,1 − T̂_L,0 [N·m] (larger load torque).
+    fn raw_signal(&self, out: &PairOutput<T>) -> T {
+        match self.set.rule {
+            MasterRule::LoadAngle => wrap_pi(out.theta_elec[0] - out.theta_elec[1]),
+            MasterRule::LowerSpeed => out.speed_filtered[0] - out.speed_filtered[1],
             MasterRule::LargerLoadTorque => {
                 // T̂_L,i = T̂_e,i − J Ω̂̇_i − f Ω̂_i with Ω̂̇_i the backward difference over T_s.
                 let (ts, j, f) = (self.ts, self.inertia, self.friction);
-                let tl = |i: usize, me: &Self| {
-                    let acc = (out.speed_filtered[i] - me.prev_speed[i]) / ts;
+                let tl = |i: usize| {
+                    let acc = (out.speed_filtered[i] - self.prev_speed[i]) / ts;
                     out.estimate[i].torque - j * acc - f * out.speed_filtered[i]
                 };
-                let d = sgn * (tl(0, self) - tl(1, self));
-                let h = self.set.torque_hysteresis_nm;
-                if d > h {
-                    1
-                } else if d < -h {
-                    -1
-                } else {
-                    0
-                }
+                tl(1) - tl(0)
             }
+        }
+    }
+
+    /// Filters the rule's signal ([`SelectionFilter`]) and applies the hysteresis h and the dwell:
+    /// with x_f the filtered signal and s = sign(T*) (motoring +1), s·x_f > +h ⇒ machine 1 is
+    /// master, s·x_f < −h ⇒ machine 0, otherwise keep. Returns (changed, x_f).
+    fn select_master(&mut self, out: &PairOutput<T>) -> (bool, T) {
+        let xf = self.filter.update(self.raw_signal(out));
+        if let Some(k0) = self.last_change
+            && self.k < k0 + self.set.dwell_steps
+        {
+            return (false, xf);
+        }
+        let sgn = if self.torque_ref_filtered >= T::ZERO { T::ONE } else { -T::ONE };
+        let h = match self.set.rule {
+            MasterRule::LoadAngle => self.set.angle_hysteresis_rad,
+            MasterRule::LowerSpeed => self.set.speed_hysteresis_rad_s,
+            MasterRule::LargerLoadTorque => self.set.torque_hysteresis_nm,
         };
-        let new = match want {
-            1 => 0,
-            -1 => 1,
-            _ => self.master,
+        let d = sgn * xf;
+        let new = if d > h {
+            1
+        } else if d < -h {
+            0
+        } else {
+            self.master
         };
         if new != self.master {
             self.master = new;
             self.last_change = Some(self.k);
             self.switches += 1;
-            true
+            (true, xf)
         } else {
-            false
+            (false, xf)
         }
     }
 
@@ -282,7 +333,7 @@ impl<T: Real> PairDrive<T> {
             out.speed_filtered[i] = filtered;
             out.estimate[i] = self.flux[i].update(inp.i_ab[i], v_prev, theta);
         }
-        out.master_changed = self.select_master(&out);
+        (out.master_changed, out.master_signal) = self.select_master(&out);
         let m = self.master;
         out.master = m;
         let p = self.set.drive.model.pole_pairs;
@@ -306,6 +357,7 @@ impl<T: Real> PairDrive<T> {
         out.switch = s;
         self.v_prev = s.voltage(self.set.v_dc_v);
         self.last_torque_ref = d.torque_ref;
+        self.torque_ref_filtered = self.torque_filter.update(d.torque_ref);
         self.prev_speed = out.speed_filtered;
         self.k += 1;
         out
@@ -341,6 +393,7 @@ mod tests {
             angle_hysteresis_rad: T::from_f64(1f64.to_radians()),
             speed_hysteresis_rad_s: T::from_f64(0.05),
             torque_hysteresis_nm: T::ONE,
+            selection_filter_tau_s: T::ZERO,
             dwell_steps: 3,
             initial_master,
             v_dc_v: T::from_f64(400.0),
@@ -377,6 +430,24 @@ mod tests {
     fn master_by_load_angle_with_hysteresis_and_dwell_f64_and_f32() {
         load_angle_rule::<f64>();
         load_angle_rule::<f32>();
+    }
+
+    /// The selection low-pass starts on its first sample and moves by a = T_s/(τ + T_s) of the
+    /// innovation per step; τ = 0 passes the signal through.
+    #[test]
+    fn selection_filter_starts_on_the_first_sample_and_low_passes() {
+        let mut f = SelectionFilter::new(0.05, 20e-6);
+        assert_eq!(f.update(2.0), 2.0);
+        let a = 20e-6 / (0.05 + 20e-6);
+        assert_eq!(f.update(3.0), 2.0 + a * (3.0 - 2.0));
+        // After 3τ of a step the output is within e⁻³ of it.
+        for _ in 1..7500 {
+            f.update(3.0);
+        }
+        let y = f.update(3.0);
+        assert!(3.0 - y < 0.06, "{y}");
+        let mut g = SelectionFilter::<f32>::new(0.0, 20e-6);
+        assert_eq!((g.update(1.0), g.update(-4.0)), (1.0, -4.0));
     }
 
     #[test]

@@ -239,6 +239,7 @@ impl Pair {
             angle_hysteresis_rad: 1f32.to_radians(),
             speed_hysteresis_rad_s: 0.05,
             torque_hysteresis_nm: 1.0,
+            selection_filter_tau_s: 0.05,
             dwell_steps: 50,
             initial_master: 0,
             v_dc_v: 400.0,

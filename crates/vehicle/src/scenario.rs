@@ -178,20 +178,44 @@ impl Scenario {
 }
 
 /// Reference values of the §6.5 sanity checks and the §8 anchor (spec vehicle §6.5, §8).
+///
+/// Spec v1.2 (Decision 9) states #2, #3, #4 and #13 for the **electrically coupled** shared-inverter
+/// drive (`COUPLED_*`); the `*_SHARED_*`, `STRAIGHT_TORQUE_2MPS_NM` and `HOLD_SCRUB_FX_N` values are
+/// those of a side with its two wheels rigidly speed-locked (v1.1), the limit the coupled drive
+/// approaches only over minutes (τ ≈ 105 s at 2 m/s); they remain the reference of the locked-side
+/// vehicle model's own tests.
 pub mod sanity {
     /// Static load per front tyre [N] (§6.5 #1).
     pub const STATIC_FZ_FRONT_N: f64 = 4311.7;
     /// Static load per rear tyre [N] (§6.5 #1).
     pub const STATIC_FZ_REAR_N: f64 = 3349.9;
-    /// Launch a_x, shared-inverter drive [m/s²] (§6.5 #2).
+    /// Launch a_x with each side's wheels rigidly speed-locked [m/s²] (v1.1's value, never reached
+    /// by the coupled drive).
     pub const LAUNCH_AX_SHARED_MPS2: f64 = 0.404;
+    /// Launch a_x over 0.5–2 s, coupled shared-inverter DTC drive [m/s²] (§6.5 #2, v1.2; ± 0.004).
+    pub const COUPLED_LAUNCH_AX_MPS2: f64 = 0.453;
+    /// v_x at t = 2 s, coupled drive [m/s] (§6.5 #2, v1.2).
+    pub const COUPLED_VX_AT_2S_MPS: f64 = 0.91;
+    /// Time to 0.99 v*, coupled drive [s] (§6.5 #2, v1.2; ± 0.1 s).
+    pub const COUPLED_T99_S: f64 = 4.36;
+    /// Front / rear wheel loads during the launch, coupled drive [N] (§6.5 #3, v1.2; ± 5 N).
+    pub const COUPLED_LAUNCH_FZ_N: (f64, f64) = (4242.0, 3420.0);
+    /// Straight split per front / rear motor after 5 s of hold at 2 m/s, coupled drive [N·m]
+    /// (§6.5 #4, v1.2; ± 0.1 encoder, ± 0.2 sensorless; side total 22.77 ± 0.5).
+    pub const COUPLED_STRAIGHT_TORQUE_2MPS_NM: (f64, f64) = (11.39, 11.38);
+    /// Straight split per front / rear motor in Test 2-HS, 5–6 s [N·m] (§6.5 #4, v1.2; ± 0.3).
+    pub const COUPLED_STRAIGHT_TORQUE_HS_NM: (f64, f64) = (22.0, 19.2);
+    /// Front-minus-rear tyre force in the Test 2 turn holds, coupled drive [N] (§6.5 #13, v1.2;
+    /// ± 1 N): the rolling-resistance difference over R_w.
+    pub const COUPLED_HOLD_FRONT_MINUS_REAR_FX_N: f64 = -9.6;
     /// Launch a_x, four independent wheels at T_max [m/s²] (§6.1, §6.5 #2).
     pub const LAUNCH_AX_INDEPENDENT_MPS2: f64 = 0.455;
     /// Front / rear wheel loads during the independent-wheel launch [N] (§3.4).
     pub const LAUNCH_FZ_INDEPENDENT_N: (f64, f64) = (4241.0, 3420.0);
-    /// Front / rear wheel loads during the shared-inverter launch [N] (§6.5 #3).
+    /// Front / rear wheel loads during the launch with rigidly speed-locked sides [N] (v1.1).
     pub const LAUNCH_FZ_SHARED_N: (f64, f64) = (4249.0, 3412.0);
-    /// Straight-running torque per front / rear wheel at 2 m/s, sides locked [N·m] (§6.5 #4).
+    /// Straight-running torque per front / rear wheel at 2 m/s, sides rigidly locked [N·m] (v1.1's
+    /// §6.5 #4; the F_z-proportional split the coupled drive relaxes to over minutes).
     pub const STRAIGHT_TORQUE_2MPS_NM: (f64, f64) = (12.8, 9.9);
     /// Outer/inner speed ratio at 0.05 rad (§6.5 #5).
     pub const OUTER_INNER_RATIO_005: f64 = 1.0301;
@@ -209,7 +233,8 @@ pub mod sanity {
     pub const HS_AXLE_FY_N: (f64, f64) = (1530.0, 1190.0);
     /// Coast-down deceleration after the slip transient, from 20 m/s [m/s²] (§6.5 #12).
     pub const COASTDOWN_DECEL_MPS2: f64 = 0.170;
-    /// Scrub forces in the Test 2 holds: fronts (−51, −35) N, rears (+39, +48) N (§6.5 #13).
+    /// Scrub forces in the Test 2 holds with rigidly locked sides: fronts (−51, −35) N, rears
+    /// (+39, +48) N (v1.1's §6.5 #13; the limit of a constant turn after two minutes or more).
     pub const HOLD_SCRUB_FX_N: [(f64, f64); 2] = [(-51.0, -35.0), (39.0, 48.0)];
     /// Linear anchor: steady r [rad/s], v_y [m/s], a_y [m/s²] (§8).
     pub const ANCHOR_STEADY: (f64, f64, f64) = (0.0870692, -0.105343, 1.7414);

@@ -4,7 +4,7 @@ Command line::
 
     python -m evtraction_rs.figures test1 [--out DIR] [--config FILE.toml] [--set KEY=VALUE ...]
     python -m evtraction_rs.figures test1 --from-mcap out/test1/trace.mcap [--out DIR]
-    python -m evtraction_rs.figures test2 [--out DIR]          # Figs 12-14, once the engine has test2
+    python -m evtraction_rs.figures test2 [--out DIR]          # Figs 12-14
 
 ``test1`` reproduces Fig. 11 (Test 1, spec motor-control §8.1): (a) speed with its reference,
 (b) electromagnetic torque (true, reference, load), (c) stator flux magnitude (true, estimate,

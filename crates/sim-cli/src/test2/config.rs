@@ -58,6 +58,9 @@ pub struct Test2Scenario {
     pub master_selection: MasterRule,
     /// Load-angle hysteresis h_ms [deg electrical]. Default 1.
     pub master_hysteresis_deg: f64,
+    /// Time constant τ_ms of the low-pass on the master-selection signal [s]
+    /// ([`dtc::pair::SelectionFilter`]; 0 = none). Default 0.05.
+    pub master_filter_tau_s: f64,
     /// Minimum dwell between master changes [s]. Default 1e-3.
     pub master_dwell_s: f64,
     /// Hysteresis of the `lower_speed` rule [rad/s]. Default 0.05.
@@ -85,6 +88,7 @@ impl Default for Test2Scenario {
             ed_mode: None,
             master_selection: MasterRule::LoadAngle,
             master_hysteresis_deg: 1.0,
+            master_filter_tau_s: 0.05,
             master_dwell_s: 1e-3,
             master_speed_hysteresis_rad_s: 0.05,
             master_torque_hysteresis_nm: 1.0,
@@ -147,7 +151,8 @@ pub struct Test2Config {
     /// SMC's inertia model is the inertia the speed loop actually drives, [`speed_loop_inertia_kgm2`]
     /// (35.06 kg·m²: the wheel's J_i = 1.304 plus its quarter of the vehicle mass through the tyre),
     /// and its friction f_v referred to the motor shaft; c, k, ε, φ keep the spec §6.2 values (the
-    /// gains scale with J). Set `control.smc.inertia_kgm2` yourself if you change `[vehicle]`.
+    /// gains scale with J); the speed filter is τ_ω = [`TEST2_SPEED_FILTER_TAU_S`] = 30 ms (not 2 ms,
+    /// see there). Set `control.smc.inertia_kgm2` yourself if you change `[vehicle]`.
     pub control: ControlConfig,
     /// MRAS observers (one per machine).
     pub observer: ObserverConfig,
@@ -169,6 +174,7 @@ impl Default for Test2Config {
             smc: SmcParams {
                 inertia_kgm2: speed_loop_inertia_kgm2(&p),
                 friction_nms: p.wheel_friction_nms() / g2,
+                filter_tau_s: TEST2_SPEED_FILTER_TAU_S,
                 ..SmcParams::default()
             },
             ..ControlConfig::default()
@@ -184,6 +190,28 @@ impl Default for Test2Config {
         }
     }
 }
+
+/// Test 2 default of the speed loop's filter time constant τ_ω [s] (`control.smc.filter_tau_s`,
+/// motor-control §6.2; Test 1 keeps 2 ms).
+///
+/// With J_loop = 35.06 kg·m² ([`speed_loop_inertia_kgm2`], vehicle Decision 10) the loop's
+/// proportional gain is J_loop(c + k + ε/φ) ≈ 6.1·10³ N·m per rad/s. Two reasons for 30 ms:
+/// * **Sensorless** (vehicle §6.5 #4, #14): the MRAS speed carries the k_p ε path of its PI (§5.2),
+///   ≈ 1 rad/s RMS at the sample rate; through a 2 ms filter that gain turns it into a T* that
+///   bangs between ±T_max (σ(T*) ≈ 61 N·m at 2 m/s), which raises the DTC current ripple, hence the
+///   MRAS noise, and biases the split (12.00/11.48 N·m against 11.39/11.38 with the encoder). At
+///   30 ms σ(T*) ≈ 11 N·m and the split is within 0.05 N·m of the encoder's.
+/// * **Road speed** (Decision 10, the delay margin of the 20 m/s wheel mode): at 20 m/s the tyre
+///   couples the wheel (J_i = 1.304) to its quarter car (M R_w²/4 = 33.75 kg·m²) through the slip
+///   damping b = C_κ R_w²/v ≈ 310 N·m·s/rad (C_κ = B C D, b/J_i ≈ 240 s⁻¹), so above that rate the
+///   loop tuned for 35 kg·m² drives J_i alone. The loop L(jω) = (P + I/jω)·e^{−jωT_ω/2}/(1 + jωτ_ω)
+///   · (J_c jω + b)/(jω(J_i J_c jω + b(J_i + J_c))) with P = J(c + k + ε/φ), I = J c(k + ε/φ)
+///   (the SMC inside its boundary layer) crosses over at 1.48·10³ rad/s with 22° phase margin and a
+///   delay margin PM/ω_c = 0.26 ms (13 control periods of 20 µs) at τ_ω = 2 ms; at τ_ω = 30 ms at
+///   359 rad/s, 32°, **1.54 ms = 77 control periods** (15 speed-loop periods of 100 µs). At 2 m/s
+///   (b/J_i ≈ 2.4·10³ s⁻¹, wheel and car move together) it is 91 rad/s, 41°, 7.8 ms. Measured:
+///   σ(T*) in the Test 2-HS straight ≤ 0.1 N·m with the encoder (`straight.torque_ref_std_nm`).
+pub const TEST2_SPEED_FILTER_TAU_S: f64 = 0.03;
 
 /// Inertia seen by one motor's speed loop [kg·m²], referred to the motor shaft (motor-control §6.2
 /// "gains scale with J", vehicle §2.1, §2.4): J_i + M R_w²/4, divided by G².
@@ -256,6 +284,9 @@ impl Test2Config {
         }
         if !(s.master_hysteresis_deg.is_finite() && s.master_hysteresis_deg >= 0.0) {
             return Err(config_err("scenario.master_hysteresis_deg", "must be finite and >= 0 [deg]"));
+        }
+        if !(s.master_filter_tau_s.is_finite() && (0.0..=10.0).contains(&s.master_filter_tau_s)) {
+            return Err(config_err("scenario.master_filter_tau_s", "must be in [0, 10] s"));
         }
         if !(s.master_dwell_s.is_finite() && s.master_dwell_s >= 0.0) {
             return Err(config_err("scenario.master_dwell_s", "must be finite and >= 0 [s]"));

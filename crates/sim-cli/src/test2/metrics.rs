@@ -1,11 +1,15 @@
 //! Test 2 metrics (`metrics.json`, spec vehicle §6.5) and their accumulators.
 
+use super::swing::{SWING_DT_S, SWING_T0_S, SwingAcc};
 use crate::config::SpeedSource;
 use crate::metrics::Stats;
 use dtc::pair::MasterRule;
 use serde::Serialize;
 use vehicle::Params;
 use vehicle::scenario::NS_PER_S;
+
+/// The swing signal's sampling interval [ns].
+const SWING_STEP_NS: u64 = (SWING_DT_S * NS_PER_S as f64) as u64;
 
 /// Metrics of the straight-running window (vehicle §6.5 #4).
 #[derive(Clone, Copy, Debug, Serialize)]
@@ -18,8 +22,15 @@ pub struct StraightMetrics {
     pub speed_mean_mps: f64,
     /// mean(v* − v_x) [m/s].
     pub speed_error_mean_mps: f64,
-    /// mean T_em per motor M1..M4 [N·m] (spec: fronts ≈ 12.8, rears ≈ 9.9 at 2 m/s).
+    /// mean T_em per motor M1..M4 [N·m] (vehicle §6.5 #4, v1.2: front 11.39, rear 11.38 ± 0.1 with
+    /// the encoder, ± 0.2 sensorless, side total 22.77 ± 0.5; Test 2-HS front 22.0, rear 19.2 ± 0.3).
     pub torque_mean_nm: [f64; 4],
+    /// mean T* per inverter (A, B) [N·m].
+    pub torque_ref_mean_nm: [f64; 2],
+    /// Standard deviation of T* per inverter (A, B) [N·m]: a limit cycle of the speed loop (vehicle
+    /// Decision 10, the lightly damped wheel mode at road speed) would show here; ≤ 1 N·m with the
+    /// encoder in Test 2-HS.
+    pub torque_ref_std_nm: [f64; 2],
     /// max |v_y| [m/s] (mirror symmetry: < 1e-12).
     pub vy_abs_max_mps: f64,
     /// max |r| [rad/s] (mirror symmetry: < 1e-12).
@@ -84,6 +95,15 @@ pub struct InverterMetrics {
     /// Standard deviation of Ω_front − Ω_rear in each whole second [0,1), [1,2), … [rad/s]: the
     /// slave's swing oscillation; growth from one second to the next would show an unstable mode.
     pub slave_speed_diff_std_per_second_rad_s: Vec<f64>,
+    /// Dominant frequency of the high-passed 1 ms-sampled Ω_front − Ω_rear after 1 s [Hz]
+    /// (Goertzel power spectrum on 0.25 … 50 Hz, [`super::swing`]).
+    pub swing_frequency_hz: f64,
+    /// RMS of that high-passed difference [rad/s].
+    pub swing_rms_rad_s: f64,
+    /// Growth rate of the swing [1/s]: least-squares slope of the per-second standard deviations
+    /// (seconds ≥ 1) over their mean ([`super::swing`]); ≤ 0, or a few 10⁻² s⁻¹ of scenario-driven
+    /// variation, for a pair that stays in step (vehicle §6.5 #15).
+    pub swing_growth_rate_per_s: f64,
     /// DC-link energy ∫V_dc i_dc dt [J].
     pub dc_energy_j: f64,
 }
@@ -93,15 +113,16 @@ pub struct InverterMetrics {
 pub struct LaunchMetrics {
     /// F_z per wheel at t = 0 [N] (4311.7 front, 3349.9 rear).
     pub static_fz_n: [f64; 4],
-    /// mean a_x over [0.5, 2.0) s [m/s²] (paper: 0.404 ± 0.01).
+    /// mean a_x over [0.5, 2.0) s [m/s²] (vehicle §6.5 #2, v1.2: 0.453 ± 0.004 with the DTC drive).
     pub ax_mean_mps2: f64,
-    /// mean F_z per wheel over [0.5, 2.0) s [N] (paper: fronts 4249, rears 3412 ± 5).
+    /// mean F_z per wheel over [0.5, 2.0) s [N] (§6.5 #3: fronts ≈ 4242, rears ≈ 3420 ± 5).
     pub fz_mean_n: [f64; 4],
-    /// mean T_em per motor over [0.5, 2.0) s [N·m] (master 65.55, slave ≈ 53).
+    /// mean T_em per motor over [0.5, 2.0) s [N·m] (§6.5 #2: both at T_max, the slave within
+    /// 0.1 N·m of the master).
     pub torque_mean_nm: [f64; 4],
-    /// v_x at t = 2 s [m/s] (paper ≈ 0.81).
+    /// v_x at t = 2 s [m/s] (§6.5 #2: ≈ 0.91).
     pub vx_at_2s_mps: f64,
-    /// First time v_x ≥ 0.99 v* [s] (paper 4.9 ± 0.3); 0 if never or at t = 0.
+    /// First time v_x ≥ 0.99 v* [s] (§6.5 #2: 4.36 ± 0.1); 0 if never or at t = 0.
     pub t_99pct_s: f64,
     /// Fraction of [0.5, 2.0) s with the front motor master, per inverter [-].
     pub front_master_fraction: [f64; 2],
@@ -245,6 +266,8 @@ pub(super) struct StepSample<'a> {
     pub motor_ref: &'a [f64; 2],
     /// Master of each pair (0 = front, 1 = rear).
     pub master: [usize; 2],
+    /// T* of each pair [N·m].
+    pub torque_ref: [f64; 2],
 }
 
 /// Metric accumulators over the control steps (vehicle §6.5).
@@ -253,6 +276,7 @@ pub(super) struct Test2Acc {
     pub straight_vx: Stats,
     pub straight_err: Stats,
     pub straight_torque: [Stats; 4],
+    pub straight_torque_ref: [Stats; 2],
     pub straight_vy_max: f64,
     pub straight_r_max: f64,
     pub straight_w: [f64; 2],
@@ -270,6 +294,7 @@ pub(super) struct Test2Acc {
     pub diff_max: [f64; 2],
     pub diff_max_after_1s: [f64; 2],
     pub diff_per_second: [Vec<Stats>; 2],
+    pub swing: [SwingAcc; 2],
 }
 
 impl Test2Acc {
@@ -279,6 +304,7 @@ impl Test2Acc {
             straight_vx: Stats::default(),
             straight_err: Stats::default(),
             straight_torque: [Stats::default(); 4],
+            straight_torque_ref: [Stats::default(); 2],
             straight_vy_max: 0.0,
             straight_r_max: 0.0,
             straight_w: s.straight_window_s,
@@ -296,6 +322,7 @@ impl Test2Acc {
             diff_max: [0.0; 2],
             diff_max_after_1s: [0.0; 2],
             diff_per_second: [vec![Stats::default(); n_sec], vec![Stats::default(); n_sec]],
+            swing: [SwingAcc::default(), SwingAcc::default()],
         }
     }
 
@@ -339,6 +366,9 @@ impl Test2Acc {
             for i in 0..4 {
                 self.straight_torque[i].push(te[i]);
             }
+            for side in 0..2 {
+                self.straight_torque_ref[side].push(s.torque_ref[side]);
+            }
             self.straight_vy_max = self.straight_vy_max.max(v.vy.abs());
             self.straight_r_max = self.straight_r_max.max(v.r.abs());
         }
@@ -380,6 +410,9 @@ impl Test2Acc {
             if let Some(s) = self.diff_per_second[side].get_mut(sec) {
                 s.push(d);
             }
+            if t >= SWING_T0_S && s.t_ns % SWING_STEP_NS == 0 {
+                self.swing[side].push(d);
+            }
         }
     }
 
@@ -391,6 +424,8 @@ impl Test2Acc {
             speed_mean_mps: self.straight_vx.mean(),
             speed_error_mean_mps: self.straight_err.mean(),
             torque_mean_nm: core::array::from_fn(|i| self.straight_torque[i].mean()),
+            torque_ref_mean_nm: core::array::from_fn(|i| self.straight_torque_ref[i].mean()),
+            torque_ref_std_nm: core::array::from_fn(|i| self.straight_torque_ref[i].std()),
             vy_abs_max_mps: self.straight_vy_max,
             yaw_rate_abs_max_radps: self.straight_r_max,
         }

@@ -21,7 +21,8 @@
 //!
 //! Rooms: `config` ([`Test2Config`] and its validation), `coupled` (the coupled ODE
 //! [`coupled_rhs`] and its RK4 step), `signals` (the trace schema [`SIGNALS`] and the row builder
-//! [`Test2Row`]), `metrics` ([`Test2Metrics`] and their accumulators), `sim` ([`Test2Sim`]: the
+//! [`Test2Row`]), `metrics` ([`Test2Metrics`] and their accumulators), `swing` (the swing-mode
+//! frequency and growth of each pair), `sim` ([`Test2Sim`]: the
 //! control step and its recorder).
 
 mod config;
@@ -29,9 +30,11 @@ mod coupled;
 mod metrics;
 mod signals;
 mod sim;
+mod swing;
 
 pub use config::{
-    InitialMaster, Test2Config, Test2Output, Test2Scenario, Variant, load_config, speed_loop_inertia_kgm2,
+    InitialMaster, TEST2_SPEED_FILTER_TAU_S, Test2Config, Test2Output, Test2Scenario, Variant, load_config,
+    speed_loop_inertia_kgm2,
 };
 pub use coupled::{CoupledState, MotorElectrical, coupled_rhs, coupled_rhs_with};
 pub use metrics::{

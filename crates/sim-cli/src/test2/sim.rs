@@ -5,6 +5,7 @@ use super::config::{InitialMaster, Test2Config};
 use super::coupled::{CoupledState, MotorElectrical, coupled_derivative, coupled_rhs_with, rk4_coupled};
 use super::metrics::{EnergyMetrics, InverterMetrics, StepSample, Test2Acc, Test2Metrics};
 use super::signals::{N_COLS, SIGNALS, Sample};
+use super::swing;
 use crate::config::SpeedSource;
 use crate::error::{EngineError, Result, config_err};
 use crate::trace::Trace;
@@ -96,6 +97,7 @@ impl Test2Sim {
                 angle_hysteresis_rad: s.master_hysteresis_deg.to_radians(),
                 speed_hysteresis_rad_s: s.master_speed_hysteresis_rad_s,
                 torque_hysteresis_nm: s.master_torque_hysteresis_nm,
+                selection_filter_tau_s: s.master_filter_tau_s,
                 dwell_steps: (s.master_dwell_s / ts).round() as u64,
                 initial_master: match s.initial_master {
                     InitialMaster::Front => 0,
@@ -270,6 +272,7 @@ impl Test2Sim {
             delta: sample.delta,
             motor_ref: sample.motor_ref,
             master: [sample.outs[0].master, sample.outs[1].master],
+            torque_ref: [sample.outs[0].torque_ref, sample.outs[1].torque_ref],
         };
         self.acc.push(p, self.sc.speed_ref_mps, &step);
     }
@@ -324,6 +327,9 @@ impl Test2Sim {
         let e = self.energy();
         let inverter = |side: usize| {
             let d = &self.drives[side];
+            let sigma: Vec<f64> =
+                self.acc.diff_per_second[side].iter().filter(|s| s.count() > 0).map(|s| s.std()).collect();
+            let (swing_frequency_hz, swing_rms_rad_s) = self.acc.swing[side].spectrum_peak();
             let a = 2 * side;
             let b = 2 * side + 1;
             let dc = |s: &CoupledState| s.motors[a].elec_energy_j + s.motors[b].elec_energy_j;
@@ -333,11 +339,10 @@ impl Test2Sim {
                 master_final: 2 * side + d.master() + 1,
                 slave_speed_diff_max_rad_s: self.acc.diff_max[side],
                 slave_speed_diff_max_after_1s_rad_s: self.acc.diff_max_after_1s[side],
-                slave_speed_diff_std_per_second_rad_s: self.acc.diff_per_second[side]
-                    .iter()
-                    .filter(|s| s.count() > 0)
-                    .map(|s| s.std())
-                    .collect(),
+                swing_growth_rate_per_s: swing::growth_rate_per_s(&sigma),
+                slave_speed_diff_std_per_second_rad_s: sigma,
+                swing_frequency_hz,
+                swing_rms_rad_s,
                 dc_energy_j: dc(&self.x) - dc(&self.start),
             }
         };
