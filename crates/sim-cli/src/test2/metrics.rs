@@ -410,7 +410,7 @@ impl Test2Acc {
             if let Some(s) = self.diff_per_second[side].get_mut(sec) {
                 s.push(d);
             }
-            if t >= SWING_T0_S && s.t_ns % SWING_STEP_NS == 0 {
+            if t >= SWING_T0_S && s.t_ns.is_multiple_of(SWING_STEP_NS) {
                 self.swing[side].push(d);
             }
         }

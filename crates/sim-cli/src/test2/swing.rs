@@ -105,7 +105,7 @@ mod tests {
         }
         let (f, rms) = acc.spectrum_peak();
         assert_eq!(f, 7.0);
-        assert!((rms - 1e-3 / 2f64.sqrt()).abs() < 1e-4, "{rms}");
+        assert!((rms - 1e-3 * core::f64::consts::FRAC_1_SQRT_2).abs() < 1e-4, "{rms}");
         let grow: Vec<f64> = (0..20).map(|j| 1.0 + 0.02 * j as f64).collect();
         let g = growth_rate_per_s(&grow);
         assert!(g > 0.01 && g < 0.03, "{g}");
