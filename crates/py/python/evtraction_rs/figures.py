@@ -5,7 +5,7 @@ Command line::
     python -m evtraction_rs.figures test1 [--out DIR] [--format png|pdf|svg] [--dpi N]
                                           [--config FILE.toml] [--set KEY=VALUE ...] [--write-trace]
     python -m evtraction_rs.figures test1 --from-mcap out/test1/trace.mcap [--out DIR]
-    python -m evtraction_rs.figures test2 [--out DIR] [--format pdf]
+    python -m evtraction_rs.figures test2 [--out DIR] [--format pdf]   # Figs 12-14
 
 ``test1`` reproduces Fig. 11 (Test 1, spec motor-control §8.1): (a) speed with its reference and
 the observer's estimate, (b) electromagnetic torque (true, reference on top, load), (c) stator
