@@ -1,20 +1,22 @@
-/* Minimal Cortex-M4F memory map (512 KiB flash, 128 KiB SRAM; an STM32F4-class part). */
+/* Cortex-M4F memory map of the MPS2 AN386 board (QEMU `mps2-an386`): code memory at 0x0 (the
+   vector table must sit there), SRAM at 0x2000_0000. Only 512 KiB / 128 KiB are claimed, the
+   budget of an STM32F4-class part. */
 MEMORY
 {
-  FLASH : ORIGIN = 0x08000000, LENGTH = 512K
+  FLASH : ORIGIN = 0x00000000, LENGTH = 512K
   RAM   : ORIGIN = 0x20000000, LENGTH = 128K
 }
 
 ENTRY(Reset);
-EXTERN(RESET_VECTOR);
+EXTERN(VECTORS);
 
 SECTIONS
 {
-  /* Initial stack pointer and reset vector: the two words a Cortex-M core needs to boot. */
+  /* Initial stack pointer, then reset and the 14 system exception vectors. */
   .vector_table ORIGIN(FLASH) :
   {
     LONG(ORIGIN(RAM) + LENGTH(RAM));
-    KEEP(*(.vector_table.reset));
+    KEEP(*(.vector_table.exceptions));
   } > FLASH
 
   .text : { *(.text .text.*); } > FLASH
@@ -40,4 +42,6 @@ SECTIONS
     . = ALIGN(4);
     __ebss = .;
   } > RAM
+
+  __stack_top = ORIGIN(RAM) + LENGTH(RAM);
 }

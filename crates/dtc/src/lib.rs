@@ -9,6 +9,7 @@
 //! * [`mtpa`]: T* → MTPA currents → ψ*, base speed and end-of-MTPA, §4;
 //! * [`speed_controller`]: the sliding-mode speed loop with anti-windup and the reference profiles, §6;
 //! * [`controller`]: the composition in the order of §3.7;
+//! * [`link`]: the controller as deployed (MRAS + drive) and the processor-in-the-loop frames;
 //! * [`pair`]: two machines on one inverter, master–slave DTC with an MRAS per machine, §2.3.
 //!
 //! Controllers cannot fail in `update`: they saturate.
@@ -22,6 +23,7 @@ pub mod controller;
 pub mod dtnc;
 pub mod flux_estimator;
 pub mod hysteresis;
+pub mod link;
 pub mod mtpa;
 pub mod pair;
 pub mod sector;
