@@ -46,6 +46,19 @@ pub enum SpeedSource {
     Mras,
 }
 
+/// Scalar type the controllers compute in (the plant always integrates in f64).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Precision {
+    /// f64 (default).
+    #[default]
+    F64,
+    /// f32, the scalar of the Cortex-M4F firmware: the same generic controller code
+    /// ([`dtc::link::DriveUnit`]) with its inputs rounded to f32 at the sampling instant and the
+    /// DTNC weights cast as `crates/fw/build.rs` does. Test 1 with `dtc` or `dtnc` only.
+    F32,
+}
+
 /// MRAS observer settings (spec §5.2–§5.4); its machine model is the controller's model
 /// (`[motor]` × `[control.model_scale]`) and its period the control period.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -166,6 +179,8 @@ pub struct ControlConfig {
     pub smc: SmcParams,
     /// Controller-model errors (robustness studies).
     pub model_scale: ModelScale,
+    /// Controller scalar: `f64` (default) or `f32` (see [`Precision`]).
+    pub precision: Precision,
 }
 
 impl Default for ControlConfig {
@@ -185,6 +200,7 @@ impl Default for ControlConfig {
             flux_cap: false,
             smc: SmcParams::default(),
             model_scale: ModelScale::default(),
+            precision: Precision::F64,
         }
     }
 }
@@ -305,6 +321,12 @@ impl ControlConfig {
         positive("control.model_scale.ld", m.ld)?;
         positive("control.model_scale.lq", m.lq)?;
         positive("control.model_scale.flux_pm", m.flux_pm)?;
+        if self.precision == Precision::F32 && self.controller == ControllerKind::AnnPwm {
+            return Err(config_err(
+                "control.precision",
+                "f32 supports the `dtc` and `dtnc` controllers only",
+            ));
+        }
         Ok(())
     }
 }

@@ -59,6 +59,14 @@ pub enum EngineError {
         /// What went wrong.
         message: String,
     },
+    /// The processor-in-the-loop target failed: the emulator could not start, the image did not
+    /// boot, a frame was malformed or a read timed out.
+    Pil {
+        /// What was being done, e.g. `"starting qemu-system-arm"`, `"waiting for a decision"`.
+        stage: &'static str,
+        /// What went wrong.
+        message: String,
+    },
 }
 
 impl fmt::Display for EngineError {
@@ -82,6 +90,9 @@ impl fmt::Display for EngineError {
             }
             Self::Mcap { path, message } => write!(f, "cannot write MCAP {}: {message}", path.display()),
             Self::Training { message } => write!(f, "training failed: {message}"),
+            Self::Pil { stage, message } => {
+                write!(f, "processor-in-the-loop target failed {stage}: {message}")
+            }
         }
     }
 }

@@ -15,6 +15,8 @@ pub mod models;
 pub mod noise;
 pub mod open_loop;
 pub mod output;
+pub mod pil;
+pub mod precision;
 pub mod robustness;
 pub mod scenario;
 pub mod stepper;

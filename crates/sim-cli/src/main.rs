@@ -49,6 +49,10 @@ enum Cmd {
         /// control.dtnc_model, i.e. models/dtnc-raw.json).
         #[arg(long, value_name = "FILE.json")]
         model: Option<PathBuf>,
+        /// Processor-in-the-loop: the controller (f32) runs on an emulated Cortex-M4F, the plant
+        /// on the host (image: $EVTRACTION_FW_IMAGE, else target/fw from scripts/fw-size.sh).
+        #[arg(long, value_enum)]
+        pil: Option<PilArg>,
         #[command(flatten)]
         common: Common,
     },
@@ -164,6 +168,12 @@ enum ControllerArg {
 }
 
 #[derive(Clone, Copy, clap::ValueEnum)]
+enum PilArg {
+    /// QEMU `mps2-an386` (qemu-system-arm).
+    Qemu,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
 enum EncodingArg {
     /// Inputs (e_T, e_ψ, θ_s).
     Raw,
@@ -249,6 +259,7 @@ fn cmd_test1(
     controller: Option<ControllerArg>,
     speed_source: Option<SpeedSourceArg>,
     model: Option<PathBuf>,
+    pil: Option<PilArg>,
     common: Common,
 ) -> Result {
     let mut extra = Vec::new();
@@ -262,7 +273,31 @@ fn cmd_test1(
         };
         extra.push(override_of("control.speed_source", v));
     }
+    if let Some(PilArg::Qemu) = pil {
+        return cmd_test1_pil(&common, extra, model.is_some());
+    }
     run_scenario(scenario::find("test1")?, &common, extra, model.as_deref())
+}
+
+/// `test1 --pil qemu`: the run with the controller on the target, its outputs and counters.
+fn cmd_test1_pil(common: &Common, extra: Vec<(String, toml::Value)>, has_model: bool) -> Result {
+    if has_model {
+        return Err(evtraction::error::config_err(
+            "dtnc_weights",
+            "the PIL firmware embeds models/dtnc-raw.json",
+        ));
+    }
+    let (text, ov) = config_source(common, extra)?;
+    let out = common.out.clone().unwrap_or_else(|| Path::new("out").join("test1-pil"));
+    let wall = std::time::Instant::now();
+    let (run, stats) = evtraction::pil::run_test1(&text, &ov, &evtraction::pil::PilOptions::default())?;
+    let secs = wall.elapsed().as_secs_f64();
+    output::write_run(&out, &run, "evtraction.test1.")?;
+    print!("{}", run.summary);
+    println!("{stats}");
+    println!("  {:.2} s wall; outputs in {}", secs, out.display());
+    println!("trace_sha256 {}", run.digest);
+    Ok(())
 }
 
 fn cmd_test2(variant: Option<Test2VariantArg>, common: Common) -> Result {
@@ -403,8 +438,8 @@ fn cmd_open_loop(cfg: open_loop::OpenLoopConfig, out: Option<PathBuf>) -> Result
 
 fn run(cli: Cli) -> Result {
     match cli.cmd {
-        Cmd::Test1 { controller, speed_source, model, common } => {
-            cmd_test1(controller, speed_source, model, common)
+        Cmd::Test1 { controller, speed_source, model, pil, common } => {
+            cmd_test1(controller, speed_source, model, pil, common)
         }
         Cmd::Test2 { variant, common } => cmd_test2(variant, common),
         Cmd::Robustness { controller, common } => cmd_robustness(controller, common),

@@ -4,10 +4,11 @@
 //! N_ω → MTPA → selector → S(k) held over [k, k+1] while the plant takes N_sub RK4 sub-steps.
 //! Metrics are taken on the sub-step grid (§8.2); the trace is sampled at control instants.
 
-use crate::config::{ControllerKind, SpeedSource, Test1Config};
+use crate::config::{ControllerKind, Precision, SpeedSource, Test1Config};
 use crate::error::{EngineError, Result};
 use crate::metrics::{ObserverAcc, ObserverMetrics, SpeedMetrics, SpeedTracker, WindowAcc, WindowMetrics};
 use crate::noise::Gaussian;
+use crate::precision::{ControlLink, HostF32};
 use crate::trace::{Signal, Trace, TraceRow};
 use dtc::dtnc::{NeuralSelector, Selector};
 use dtc::{DriveController, DriveInputs, DriveOutput, DriveSettings, HysteresisTable};
@@ -126,6 +127,8 @@ pub struct Test1Sim {
     obs_post: ObserverAcc,
     obs_max_after_50ms: f64,
     i_limit: f64,
+    /// The f32 controller (host or target) in place of `mras` + `ctrl`, if any.
+    link: Option<Box<dyn ControlLink>>,
 }
 
 /// Rounds a time to a whole number of periods.
@@ -143,6 +146,22 @@ impl Test1Sim {
     /// As [`Self::new`], with the weights for `dtnc`/`ann_pwm` given (e.g. from `--model FILE` or
     /// trained elsewhere); `None` takes the committed model named by `control.dtnc_model`.
     pub fn with_network(cfg: Test1Config, net: Option<nn::AnyMlp<f64>>) -> Result<Self> {
+        cfg.validate()?;
+        let link: Option<Box<dyn ControlLink>> = match cfg.control.precision {
+            Precision::F64 => None,
+            Precision::F32 => Some(Box::new(HostF32::new(&cfg, net)?)),
+        };
+        Self::with_link(cfg, net, link)
+    }
+
+    /// As [`Self::with_network`] with the controller decisions taken from `link` (an f32
+    /// controller on the host or on a target, [`crate::precision`]) when it is `Some`; the f64
+    /// controller is still built (and left idle) then.
+    pub fn with_link(
+        cfg: Test1Config,
+        net: Option<nn::AnyMlp<f64>>,
+        link: Option<Box<dyn ControlLink>>,
+    ) -> Result<Self> {
         cfg.validate()?;
         let machine = Machine::new(cfg.motor, cfg.mechanics)?;
         let c = &cfg.control;
@@ -202,6 +221,7 @@ impl Test1Sim {
             obs_post: ObserverAcc::default(),
             obs_max_after_50ms: 0.0,
             i_limit: 20.0 * cfg.motor.i_max_a,
+            link,
             cfg,
         })
     }
@@ -283,10 +303,43 @@ impl Test1Sim {
         } else {
             o.i_ab
         };
-        // 3. MRAS update with v(k−1) (order with the estimator is immaterial: neither uses the other).
-        let est = self.mras.update(i_meas, self.v_prev);
-        let e_speed = est.speed_mech - o.speed_mech;
-        let e_theta = pmsm::math::wrap_pi(est.theta_elec - o.theta_elec);
+        let (est_speed, est_theta, out) = match self.link.as_mut() {
+            None => {
+                // 3. MRAS update with v(k−1) (order with the estimator is immaterial: neither uses
+                // the other).
+                let est = self.mras.update(i_meas, self.v_prev);
+                let (theta, speed) = match self.cfg.control.speed_source {
+                    SpeedSource::Encoder => (o.theta_elec, o.speed_mech),
+                    SpeedSource::Mras => (est.theta_elec, est.speed_mech),
+                };
+                let inp = DriveInputs {
+                    i_ab: i_meas,
+                    v_prev: self.v_prev,
+                    theta_elec: theta,
+                    speed_mech: speed,
+                    speed_ref,
+                    accel_ref,
+                    speed_elec: self.machine.motor.p() * speed,
+                };
+                (est.speed_mech, est.theta_elec, self.ctrl.update(&inp))
+            }
+            Some(link) => {
+                let abc = i_meas.to_abc();
+                let d = link.step(&dtc::link::Sample {
+                    i_a: abc.a as f32,
+                    i_b: abc.b as f32,
+                    v_dc: self.cfg.inverter.v_dc_v as f32,
+                    speed_ref: speed_ref as f32,
+                    accel_ref: accel_ref as f32,
+                    theta_enc: o.theta_elec as f32,
+                    speed_enc: o.speed_mech as f32,
+                    applied: self.s_prev.0,
+                })?;
+                (d.speed_est as f64, d.theta_est as f64, crate::precision::drive_output(&d))
+            }
+        };
+        let e_speed = est_speed - o.speed_mech;
+        let e_theta = pmsm::math::wrap_pi(est_theta - o.theta_elec);
         if self.pre.contains(t) {
             self.obs_pre.push(e_speed, e_theta);
         }
@@ -296,20 +349,6 @@ impl Test1Sim {
         if t >= 0.05 {
             self.obs_max_after_50ms = self.obs_max_after_50ms.max(e_speed.abs());
         }
-        let (theta, speed) = match self.cfg.control.speed_source {
-            SpeedSource::Encoder => (o.theta_elec, o.speed_mech),
-            SpeedSource::Mras => (est.theta_elec, est.speed_mech),
-        };
-        let inp = DriveInputs {
-            i_ab: i_meas,
-            v_prev: self.v_prev,
-            theta_elec: theta,
-            speed_mech: speed,
-            speed_ref,
-            accel_ref,
-            speed_elec: self.machine.motor.p() * speed,
-        };
-        let out = self.ctrl.update(&inp);
         self.last_out = out;
         let s_now = if self.cfg.control.delay_one_sample {
             core::mem::replace(&mut self.s_pending, out.switch)
@@ -352,8 +391,8 @@ impl Test1Sim {
             i_d_a: o.i_dq.d,
             i_q_a: o.i_dq.q,
             theta_elec_rad: o.theta_elec,
-            speed_est_rad_s: est.speed_mech,
-            theta_elec_est_rad: est.theta_elec,
+            speed_est_rad_s: est_speed,
+            theta_elec_est_rad: est_theta,
             s_a: duties.map_or(s_now.a() as u8 as f64, |d| d.0[0]),
             s_b: duties.map_or(s_now.b() as u8 as f64, |d| d.0[1]),
             s_c: duties.map_or(s_now.c() as u8 as f64, |d| d.0[2]),

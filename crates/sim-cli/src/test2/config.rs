@@ -217,6 +217,9 @@ impl Test2Config {
         self.motor.validate()?;
         self.inverter.validate()?;
         self.control.validate()?;
+        if self.control.precision != crate::config::Precision::F64 {
+            return Err(config_err("control.precision", "Test 2 runs its controllers in f64 only"));
+        }
         if self.control.controller != ControllerKind::Dtc {
             return Err(config_err("control.controller", "Test 2 supports only `dtc`"));
         }
