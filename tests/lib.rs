@@ -4,6 +4,7 @@
 mod digests;
 mod dtnc;
 mod open_loop_reference;
+mod precision;
 mod robustness;
 mod sweep;
 mod test1_acceptance;
