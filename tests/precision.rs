@@ -34,7 +34,7 @@ fn breaches(got: &Value, want: &Value) -> Vec<String> {
         ];
         for (k, d, tol) in checks {
             eprintln!("{w:4} {k:24} f64 {:>14.6} f32 {:>14.6} diff {d:.3e} (tol {tol})", f(k), g(k));
-            if !(d <= tol) {
+            if d.is_nan() || d > tol {
                 out.push(format!("{w}.{k}: {d:.3e} > {tol}"));
             }
         }

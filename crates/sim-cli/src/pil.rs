@@ -204,17 +204,15 @@ impl QemuLink {
     }
 }
 
-impl ControlLink for QemuLink {
-    fn step(&mut self, s: &Sample) -> Result<Decision> {
+impl QemuLink {
+    /// One control step on the target: sends the sample, waits for the decision.
+    pub fn step(&mut self, s: &Sample) -> Result<Decision> {
         const STAGE: &str = "waiting for a decision";
         self.send(STAGE, &s.encode())?;
         let (kind, p) = self.frame(STAGE, self.read_timeout)?;
         Decision::decode(&p)
             .filter(|_| kind == link::KIND_DECISION)
             .ok_or_else(|| pil_err(STAGE, format!("unexpected frame kind {kind}")))
-    }
-    fn name(&self) -> &'static str {
-        "qemu"
     }
 }
 

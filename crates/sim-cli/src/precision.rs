@@ -14,7 +14,7 @@ use dtc::{DriveSettings, HysteresisTable};
 use pmsm::Real;
 
 /// A controller that takes one [`Sample`] per control period and returns its [`Decision`].
-pub trait ControlLink: Send {
+pub trait ControlLink: Send + Sync {
     /// One control step.
     fn step(&mut self, s: &Sample) -> Result<Decision>;
     /// Short name for reports (`"host-f32"`, `"qemu"`).
