@@ -31,9 +31,20 @@ fi
 step "firmware size (thumbv7em-none-eabihf, f32)"
 ./scripts/fw-size.sh
 
+step "qemu-system-arm (for the processor-in-the-loop tests)"
+if ! command -v qemu-system-arm >/dev/null 2>&1 && command -v apt-get >/dev/null 2>&1 && [ "$(id -u)" = 0 ]; then
+  DEBIAN_FRONTEND=noninteractive apt-get install -y -qq qemu-system-arm >/dev/null 2>&1 || true
+fi
+command -v qemu-system-arm >/dev/null 2>&1 && qemu-system-arm --version | head -1 \
+  || echo "SKIPPED: qemu-system-arm cannot be installed on this machine (no PIL tests)"
+export EVTRACTION_FW_IMAGE="${CARGO_TARGET_DIR:-$PWD/target/fw}/thumbv7em-none-eabihf/release/evtraction-fw"
+
 step "cargo test (workspace, all targets; benches run once in test mode)"
 cargo test --workspace --all-targets
 cargo test --workspace --doc
+
+step "processor-in-the-loop: firmware on QEMU mps2-an386 vs host f32 (0.05 s Test 1)"
+./scripts/pil.sh
 
 if [ -f crates/py/pyproject.toml ]; then
   step "python: venv, wheel, pytest"

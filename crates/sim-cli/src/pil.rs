@@ -2,9 +2,9 @@
 //! Cortex-M4F (`crates/fw` on QEMU `mps2-an386`), one [`dtc::link`] frame exchange per control
 //! period over the board's UART0 (QEMU `-serial stdio`, the child's stdin/stdout).
 //!
-//! The emulator runs with `-icount shift=0` (one instruction = 1 ns of virtual time), so the
-//! target's SysTick counts instructions: [`TargetStats`] turns its counters into instructions per
-//! step with the calibration loop the firmware times at boot. Every read has a deadline: a
+//! The emulator runs with `-icount shift=0,sleep=off` (one instruction = 1 ns of virtual time,
+//! no real-time pacing), so the target's SysTick counts instructions: [`TargetStats`] turns its
+//! counters into instructions per step with the calibration loop the firmware times at boot. Every read has a deadline: a
 //! missing emulator, an image that does not boot or a silent target is an [`EngineError::Pil`].
 
 use crate::config::{Precision, Test1Config};
@@ -112,7 +112,7 @@ impl QemuLink {
         }
         let mut child = Command::new(&opts.qemu)
             .args(["-machine", "mps2-an386", "-cpu", "cortex-m4", "-display", "none", "-monitor", "none"])
-            .args(["-serial", "stdio", "-icount", "shift=0", "-kernel"])
+            .args(["-serial", "stdio", "-icount", "shift=0,sleep=off", "-kernel"])
             .arg(&opts.image)
             .stdin(Stdio::piped())
             .stdout(Stdio::piped())
