@@ -85,6 +85,29 @@ impl ControlLink for HostF32 {
     }
 }
 
+/// The sample of control instant k: measured i_αβ [A] (as phase currents), V_dc [V],
+/// (Ω* [rad/s], Ω̇* [rad/s²]), encoder (θ_e [rad], Ω [rad/s]) and the state applied over
+/// [k−1, k], each rounded to f32.
+pub fn sample(
+    i_meas: pmsm::AlphaBeta<f64>,
+    v_dc: f64,
+    reference: (f64, f64),
+    encoder: (f64, f64),
+    applied: pmsm::SwitchState,
+) -> Sample {
+    let abc = i_meas.to_abc();
+    Sample {
+        i_a: abc.a as f32,
+        i_b: abc.b as f32,
+        v_dc: v_dc as f32,
+        speed_ref: reference.0 as f32,
+        accel_ref: reference.1 as f32,
+        theta_enc: encoder.0 as f32,
+        speed_enc: encoder.1 as f32,
+        applied: applied.0,
+    }
+}
+
 /// The f64 [`dtc::DriveOutput`] of a decision (what the trace and the data set log; the
 /// estimator angle and the SMC internals other than Ω_f are not carried and stay 0).
 pub fn drive_output(d: &Decision) -> dtc::DriveOutput<f64> {

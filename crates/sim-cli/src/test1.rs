@@ -262,9 +262,9 @@ impl Test1Sim {
     pub fn last_decision(&self) -> &DriveOutput<f64> {
         &self.last_out
     }
-    /// Comparator states (c_ψ, c_T) of the conventional table, if in use.
+    /// Comparator states (c_ψ, c_T) of the conventional table, if in use (f64 controller only).
     pub fn comparator_states(&self) -> Option<(u8, i8)> {
-        self.ctrl.selector().comparator_states()
+        self.link.is_none().then(|| self.ctrl.selector().comparator_states()).flatten()
     }
 
     /// The trace so far.
@@ -324,17 +324,10 @@ impl Test1Sim {
                 (est.speed_mech, est.theta_elec, self.ctrl.update(&inp))
             }
             Some(link) => {
-                let abc = i_meas.to_abc();
-                let d = link.step(&dtc::link::Sample {
-                    i_a: abc.a as f32,
-                    i_b: abc.b as f32,
-                    v_dc: self.cfg.inverter.v_dc_v as f32,
-                    speed_ref: speed_ref as f32,
-                    accel_ref: accel_ref as f32,
-                    theta_enc: o.theta_elec as f32,
-                    speed_enc: o.speed_mech as f32,
-                    applied: self.s_prev.0,
-                })?;
+                let v_dc = self.cfg.inverter.v_dc_v;
+                let enc = (o.theta_elec, o.speed_mech);
+                let s = crate::precision::sample(i_meas, v_dc, (speed_ref, accel_ref), enc, self.s_prev);
+                let d = link.step(&s)?;
                 (d.speed_est as f64, d.theta_est as f64, crate::precision::drive_output(&d))
             }
         };
