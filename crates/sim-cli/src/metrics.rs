@@ -272,6 +272,50 @@ impl SpeedTracker {
     }
 }
 
+/// Test 1 metrics (`metrics.json`).
+#[derive(Clone, Debug, Serialize)]
+pub struct Test1Metrics {
+    /// `"test1"`.
+    pub scenario: &'static str,
+    /// `"dtc"`, …
+    pub controller: crate::config::ControllerKind,
+    /// `"encoder"`, …
+    pub speed_source: crate::config::SpeedSource,
+    /// T_s [s].
+    pub control_period_s: f64,
+    /// Duration [s].
+    pub t_end_s: f64,
+    /// sha256 of the full-resolution trace.
+    pub trace_sha256: String,
+    /// Speed-response metrics.
+    pub speed: SpeedMetrics,
+    /// Window metrics.
+    pub windows: Windows,
+    /// MRAS observer errors (the observer runs in every mode; it closes the loop only with
+    /// `speed_source = "mras"`).
+    pub observer: ObserverSummary,
+}
+
+/// Observer errors per window and after start-up (spec §8.2).
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct ObserverSummary {
+    /// Pre-step window.
+    pub pre: ObserverMetrics,
+    /// Post-step window.
+    pub post: ObserverMetrics,
+    /// max |Ω̂ − Ω| over [0.05 s, t_end) [rad/s].
+    pub speed_error_max_after_50ms_rad_s: f64,
+}
+
+/// The two steady-state windows.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct Windows {
+    /// Before the load step.
+    pub pre: WindowMetrics,
+    /// After the load step.
+    pub post: WindowMetrics,
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

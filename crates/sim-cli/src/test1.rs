@@ -4,16 +4,16 @@
 //! N_ω → MTPA → selector → S(k) held over [k, k+1] while the plant takes N_sub RK4 sub-steps.
 //! Metrics are taken on the sub-step grid (§8.2); the trace is sampled at control instants.
 
-use crate::config::{ControllerKind, SpeedSource, Test1Config};
+use crate::config::{ControllerKind, Precision, SpeedSource, Test1Config};
 use crate::error::{EngineError, Result};
-use crate::metrics::{ObserverAcc, ObserverMetrics, SpeedMetrics, SpeedTracker, WindowAcc, WindowMetrics};
+use crate::metrics::{ObserverAcc, SpeedTracker, WindowAcc};
 use crate::noise::Gaussian;
+use crate::precision::{ControlLink, HostF32};
 use crate::trace::{Signal, Trace, TraceRow};
 use dtc::dtnc::{NeuralSelector, Selector};
 use dtc::{DriveController, DriveInputs, DriveOutput, DriveSettings, HysteresisTable};
 use observer::Mras;
 use pmsm::{AlphaBeta, Machine, MachineState, PwmDuties, SwitchState, rk4_step};
-use serde::Serialize;
 
 crate::trace_row! {
     /// One Test 1 trace row (sampled at control instants, before the step's integration).
@@ -55,49 +55,7 @@ crate::trace_row! {
 /// Signals of the Test 1 trace, in the column order of [`Test1Row`].
 pub const SIGNALS: &[Signal] = &Test1Row::SIGNALS;
 
-/// Test 1 metrics (`metrics.json`).
-#[derive(Clone, Debug, Serialize)]
-pub struct Test1Metrics {
-    /// `"test1"`.
-    pub scenario: &'static str,
-    /// `"dtc"`, …
-    pub controller: ControllerKind,
-    /// `"encoder"`, …
-    pub speed_source: SpeedSource,
-    /// T_s [s].
-    pub control_period_s: f64,
-    /// Duration [s].
-    pub t_end_s: f64,
-    /// sha256 of the full-resolution trace.
-    pub trace_sha256: String,
-    /// Speed-response metrics.
-    pub speed: SpeedMetrics,
-    /// Window metrics.
-    pub windows: Windows,
-    /// MRAS observer errors (the observer runs in every mode; it closes the loop only with
-    /// `speed_source = "mras"`).
-    pub observer: ObserverSummary,
-}
-
-/// Observer errors per window and after start-up (spec §8.2).
-#[derive(Clone, Copy, Debug, Serialize)]
-pub struct ObserverSummary {
-    /// Pre-step window.
-    pub pre: ObserverMetrics,
-    /// Post-step window.
-    pub post: ObserverMetrics,
-    /// max |Ω̂ − Ω| over [0.05 s, t_end) [rad/s].
-    pub speed_error_max_after_50ms_rad_s: f64,
-}
-
-/// The two steady-state windows.
-#[derive(Clone, Copy, Debug, Serialize)]
-pub struct Windows {
-    /// Before the load step.
-    pub pre: WindowMetrics,
-    /// After the load step.
-    pub post: WindowMetrics,
-}
+pub use crate::metrics::{ObserverSummary, Test1Metrics, Windows};
 
 /// A Test-1 simulation that can be stepped (Python `Simulation`) or run to the end.
 pub struct Test1Sim {
@@ -126,6 +84,8 @@ pub struct Test1Sim {
     obs_post: ObserverAcc,
     obs_max_after_50ms: f64,
     i_limit: f64,
+    /// The f32 controller (host or target) in place of `mras` + `ctrl`, if any.
+    link: Option<Box<dyn ControlLink>>,
 }
 
 /// Rounds a time to a whole number of periods.
@@ -143,6 +103,22 @@ impl Test1Sim {
     /// As [`Self::new`], with the weights for `dtnc`/`ann_pwm` given (e.g. from `--model FILE` or
     /// trained elsewhere); `None` takes the committed model named by `control.dtnc_model`.
     pub fn with_network(cfg: Test1Config, net: Option<nn::AnyMlp<f64>>) -> Result<Self> {
+        cfg.validate()?;
+        let link: Option<Box<dyn ControlLink>> = match cfg.control.precision {
+            Precision::F64 => None,
+            Precision::F32 => Some(Box::new(HostF32::new(&cfg, net)?)),
+        };
+        Self::with_link(cfg, net, link)
+    }
+
+    /// As [`Self::with_network`] with the controller decisions taken from `link` (an f32
+    /// controller on the host or on a target, [`crate::precision`]) when it is `Some`; the f64
+    /// controller is still built (and left idle) then.
+    pub fn with_link(
+        cfg: Test1Config,
+        net: Option<nn::AnyMlp<f64>>,
+        link: Option<Box<dyn ControlLink>>,
+    ) -> Result<Self> {
         cfg.validate()?;
         let machine = Machine::new(cfg.motor, cfg.mechanics)?;
         let c = &cfg.control;
@@ -202,6 +178,7 @@ impl Test1Sim {
             obs_post: ObserverAcc::default(),
             obs_max_after_50ms: 0.0,
             i_limit: 20.0 * cfg.motor.i_max_a,
+            link,
             cfg,
         })
     }
@@ -242,9 +219,9 @@ impl Test1Sim {
     pub fn last_decision(&self) -> &DriveOutput<f64> {
         &self.last_out
     }
-    /// Comparator states (c_ψ, c_T) of the conventional table, if in use.
+    /// Comparator states (c_ψ, c_T) of the conventional table, if in use (f64 controller only).
     pub fn comparator_states(&self) -> Option<(u8, i8)> {
-        self.ctrl.selector().comparator_states()
+        self.link.is_none().then(|| self.ctrl.selector().comparator_states()).flatten()
     }
 
     /// The trace so far.
@@ -283,10 +260,36 @@ impl Test1Sim {
         } else {
             o.i_ab
         };
-        // 3. MRAS update with v(k−1) (order with the estimator is immaterial: neither uses the other).
-        let est = self.mras.update(i_meas, self.v_prev);
-        let e_speed = est.speed_mech - o.speed_mech;
-        let e_theta = pmsm::math::wrap_pi(est.theta_elec - o.theta_elec);
+        let (est_speed, est_theta, out) = match self.link.as_mut() {
+            None => {
+                // 3. MRAS update with v(k−1) (order with the estimator is immaterial: neither uses
+                // the other).
+                let est = self.mras.update(i_meas, self.v_prev);
+                let (theta, speed) = match self.cfg.control.speed_source {
+                    SpeedSource::Encoder => (o.theta_elec, o.speed_mech),
+                    SpeedSource::Mras => (est.theta_elec, est.speed_mech),
+                };
+                let inp = DriveInputs {
+                    i_ab: i_meas,
+                    v_prev: self.v_prev,
+                    theta_elec: theta,
+                    speed_mech: speed,
+                    speed_ref,
+                    accel_ref,
+                    speed_elec: self.machine.motor.p() * speed,
+                };
+                (est.speed_mech, est.theta_elec, self.ctrl.update(&inp))
+            }
+            Some(link) => {
+                let v_dc = self.cfg.inverter.v_dc_v;
+                let enc = (o.theta_elec, o.speed_mech);
+                let s = crate::precision::sample(i_meas, v_dc, (speed_ref, accel_ref), enc, self.s_prev);
+                let d = link.step(&s)?;
+                (d.speed_est as f64, d.theta_est as f64, crate::precision::drive_output(&d))
+            }
+        };
+        let e_speed = est_speed - o.speed_mech;
+        let e_theta = pmsm::math::wrap_pi(est_theta - o.theta_elec);
         if self.pre.contains(t) {
             self.obs_pre.push(e_speed, e_theta);
         }
@@ -296,20 +299,6 @@ impl Test1Sim {
         if t >= 0.05 {
             self.obs_max_after_50ms = self.obs_max_after_50ms.max(e_speed.abs());
         }
-        let (theta, speed) = match self.cfg.control.speed_source {
-            SpeedSource::Encoder => (o.theta_elec, o.speed_mech),
-            SpeedSource::Mras => (est.theta_elec, est.speed_mech),
-        };
-        let inp = DriveInputs {
-            i_ab: i_meas,
-            v_prev: self.v_prev,
-            theta_elec: theta,
-            speed_mech: speed,
-            speed_ref,
-            accel_ref,
-            speed_elec: self.machine.motor.p() * speed,
-        };
-        let out = self.ctrl.update(&inp);
         self.last_out = out;
         let s_now = if self.cfg.control.delay_one_sample {
             core::mem::replace(&mut self.s_pending, out.switch)
@@ -352,8 +341,8 @@ impl Test1Sim {
             i_d_a: o.i_dq.d,
             i_q_a: o.i_dq.q,
             theta_elec_rad: o.theta_elec,
-            speed_est_rad_s: est.speed_mech,
-            theta_elec_est_rad: est.theta_elec,
+            speed_est_rad_s: est_speed,
+            theta_elec_est_rad: est_theta,
             s_a: duties.map_or(s_now.a() as u8 as f64, |d| d.0[0]),
             s_b: duties.map_or(s_now.b() as u8 as f64, |d| d.0[1]),
             s_c: duties.map_or(s_now.c() as u8 as f64, |d| d.0[2]),
