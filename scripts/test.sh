@@ -33,6 +33,7 @@ step "firmware size (thumbv7em-none-eabihf, f32)"
 
 step "qemu-system-arm (for the processor-in-the-loop tests)"
 if ! command -v qemu-system-arm >/dev/null 2>&1 && command -v apt-get >/dev/null 2>&1 && [ "$(id -u)" = 0 ]; then
+  apt-get update -qq >/dev/null 2>&1 || true
   DEBIAN_FRONTEND=noninteractive apt-get install -y -qq qemu-system-arm >/dev/null 2>&1 || true
 fi
 command -v qemu-system-arm >/dev/null 2>&1 && qemu-system-arm --version | head -1 \
