@@ -27,7 +27,7 @@ pub(crate) fn to_toml(py: Python<'_>, obj: &Bound<'_, PyAny>, path: &str) -> PyR
         return Ok(toml::Value::Float(obj.extract()?));
     }
     if let Ok(s) = obj.cast::<PyString>() {
-        return Ok(toml::Value::String(s.to_str()?.to_string()));
+        return Ok(toml::Value::String(s.to_cow()?.into_owned()));
     }
     if let Ok(d) = obj.cast::<PyDict>() {
         return Ok(toml::Value::Table(dict_to_table(py, d, path)?));

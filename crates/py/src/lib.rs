@@ -12,6 +12,7 @@ mod errors;
 mod result;
 mod simulation;
 mod stepped;
+mod sweep;
 mod training;
 mod vehicle_simulation;
 
@@ -110,6 +111,9 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(config, m)?)?;
     m.add_function(wrap_pyfunction!(scenarios, m)?)?;
     m.add_function(wrap_pyfunction!(training::dtnc_dataset, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::_sweep_file, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::_sweep_plan, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::_sweep_run, m)?)?;
     m.add_function(wrap_pyfunction!(training::train_dtnc, m)?)?;
     m.add_function(wrap_pyfunction!(training::load_dtnc_weights, m)?)?;
     m.add_class::<RunResult>()?;

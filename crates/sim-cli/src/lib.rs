@@ -18,6 +18,7 @@ pub mod output;
 pub mod pil;
 pub mod precision;
 pub mod robustness;
+pub mod samples;
 pub mod scenario;
 pub mod stepper;
 pub mod summary;

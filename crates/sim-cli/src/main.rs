@@ -4,7 +4,7 @@ use clap::{Parser, Subcommand};
 use evtraction::config::{self, ControllerKind, DtncModel, SpeedSource, Test1Config};
 use evtraction::error::{IoContext, read_text};
 use evtraction::scenario::{self, Scenario};
-use evtraction::{EngineError, compare, dataset, open_loop, output, robustness, sweep, training};
+use evtraction::{EngineError, compare, dataset, open_loop, output, robustness, samples, sweep, training};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -84,8 +84,11 @@ enum Cmd {
         common: Common,
     },
     /// Runs a grid of scenario variants across threads: SWEEP.toml has `scenario = "test1"`, an
-    /// optional `[base]` config and a `[grid]` of dotted keys → value lists. Writes sweep.json and
-    /// sweep.csv into --out (default out/sweep); results do not depend on --threads.
+    /// optional `[base]` config, a `[grid]` of dotted keys → value lists and an optional
+    /// `[samples]` table of seeded Monte-Carlo draws (`n`, `seed`, `[samples.fields]` of
+    /// dotted key → `{ dist = "uniform"|"normal"|"tolerance", … }`, see docs/MONTE_CARLO.md).
+    /// Writes sweep.json and sweep.csv into --out (default out/sweep); results do not depend on
+    /// --threads.
     Sweep {
         /// The sweep file.
         #[arg(long, value_name = "SWEEP.toml")]
@@ -352,9 +355,11 @@ fn cmd_compare(common: Common) -> Result {
 }
 
 fn cmd_sweep(path: &Path, threads: usize, out: Option<PathBuf>) -> Result {
-    let spec = sweep::SweepSpec::from_toml(&read_text(path, "read sweep file")?)?;
-    eprintln!("sweep: {} cases of {}", spec.cases().len(), spec.scenario);
-    let rows = sweep::run(&spec, threads, &|done, total| {
+    let file = samples::SweepFile::from_toml(&read_text(path, "read sweep file")?)?;
+    let spec = &file.spec;
+    let cases = file.cases()?;
+    eprintln!("sweep: {} cases of {}", cases.len(), spec.scenario);
+    let rows = samples::run_cases(&spec.scenario, &spec.base, &cases, threads, &|done, total| {
         let w = 40;
         let filled = done * w / total.max(1);
         eprint!("\r[{}{}] {done}/{total}", "#".repeat(filled), " ".repeat(w - filled));
