@@ -37,6 +37,12 @@ DTNC training: ``X, y = dtnc_dataset()`` (the engine's data set), ``w, report = 
 (the engine's Levenberg–Marquardt) or ``w = load_dtnc_weights([(W1, b1), (W2, b2), (W3, b3)])``
 (weights trained elsewhere, PyTorch layout); then ``run("test1", dtnc_weights=w)``.
 
+Sweeps and Monte Carlo: ``sweep("test1", grid={...}, samples={...}, executor=client)`` returns a
+pandas DataFrame with the columns of ``sim-cli sweep``'s sweep.csv, on the Rust thread pool, a
+``dask.distributed.Client``, a ``concurrent.futures.Executor`` or Ray; ``out="x.parquet"`` makes
+it resumable. ``python -m evtraction_rs.distributed SWEEP.toml --local 2 --out DIR`` runs a sweep
+file on a cluster (docs/MONTE_CARLO.md).
+
 Figures of the paper: ``python -m evtraction_rs.figures test1 --out DIR [--format pdf]``, or
 ``evtraction_rs.figures.plot_test1(r.trace, DIR)`` (returns the matplotlib Figures).
 """
@@ -60,6 +66,7 @@ from ._native import (
     scenarios,
     train_dtnc,
 )
+from ._sweep import sweep
 
 __all__ = [
     "SCENARIOS",
@@ -78,5 +85,6 @@ __all__ = [
     "load_dtnc_weights",
     "run",
     "scenarios",
+    "sweep",
     "train_dtnc",
 ]

@@ -142,3 +142,18 @@ def load_dtnc_weights(
 ) -> str: ...
 def config(scenario: str, config: ConfigSource = None, **overrides: Any) -> str: ...
 def scenarios() -> List[str]: ...
+def sweep(
+    scenario: str,
+    grid: Optional[Dict[str, List[Any]]] = None,
+    samples: Optional[Dict[str, Any]] = None,
+    base: ConfigSource = None,
+    executor: Any = None,
+    chunk: Optional[int] = None,
+    *,
+    out: Union[None, str, "os.PathLike[str]"] = None,
+    progress: Any = None,
+    threads: int = 0,
+    checkpoint_s: float = 10.0,
+) -> Any:
+    """A grid and/or Monte Carlo of ``scenario`` on any executor: a pandas DataFrame with the
+    columns of sweep.csv (see ``evtraction_rs._sweep.sweep``)."""
