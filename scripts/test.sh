@@ -53,7 +53,12 @@ if [ -f crates/py/pyproject.toml ]; then
   .venv/bin/python -m pip install --quiet --upgrade pip
   .venv/bin/python -m pip install --quiet -r crates/py/requirements-test.txt
   rm -rf target/wheels
-  .venv/bin/maturin build --release -m crates/py/Cargo.toml --out target/wheels
+  # The wheel that ships to cluster workers: abi3 (CPython 3.9+), manylinux2014 (glibc 2.17),
+  # linked by zig (the `ziglang` package) so that a newer host glibc does not leak into it;
+  # maturin refuses a wheel whose symbols are too recent for the tag.
+  PATH="$PWD/.venv/bin:$PATH" .venv/bin/maturin build --release -m crates/py/Cargo.toml \
+    --compatibility manylinux2014 --zig --out target/wheels
+  ls target/wheels
   .venv/bin/python -m pip install --quiet --force-reinstall --no-deps target/wheels/evtraction_rs-*.whl
   .venv/bin/python -m pytest -q crates/py/tests
 

@@ -167,10 +167,11 @@ def test_ray_when_installed(reference):
 
 
 def test_worker_killed_mid_sweep_loses_and_duplicates_nothing():
-    # 20 one-second Test 1 cases in tasks of two: each task takes a few tenths of a second.
-    grid = {"control.controller": ["dtc", "dtnc"], "scenario.load_final_nm": [16.0, 17.0, 18.0, 19.0, 20.0,
-                                                                              21.0, 22.0, 23.0, 24.0, 25.0]}
-    want = ev.sweep("test1", grid=grid, progress=False)
+    # 20 half-second Test 1 cases in tasks of two: each task takes about a tenth of a second.
+    grid = {"control.controller": ["dtc", "dtnc"], "scenario.load_final_nm": [16.0 + i for i in range(10)]}
+    base = {"scenario": {"t_end_s": 0.5, "load_step_s": 0.3, "window_pre_s": [0.2, 0.3],
+                         "window_post_s": [0.4, 0.5]}}
+    want = ev.sweep("test1", grid=grid, base=base, progress=False)
     lc = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0")
     client = distributed.Client(lc)
     try:
@@ -185,7 +186,7 @@ def test_worker_killed_mid_sweep_loses_and_duplicates_nothing():
                 os.kill(pids[busy[0]], signal.SIGKILL)
                 killed.append((busy[0], done))
 
-        df = ev.sweep("test1", grid=grid, executor=client, chunk=2, progress=kill_one)
+        df = ev.sweep("test1", grid=grid, base=base, executor=client, chunk=2, progress=kill_one)
         assert killed and killed[0][1] < 20, "a worker was killed while it had cases to run"
         with pytest.raises(ProcessLookupError):
             os.kill(pids[killed[0][0]], 0)
@@ -264,3 +265,25 @@ def test_distributed_command_line(tmp_path, reference):
     df = pd.read_parquet(out / "sweep.parquet")
     assert _digests(df) == _digests(reference)
     assert (out / "sweep.csv").is_file()
+
+
+def test_monte_carlo_report_pipeline(tmp_path):
+    from evtraction_rs import montecarlo
+
+    text = montecarlo.sweep_text(draws=2, seed=3, quick=True)
+    df = _sweep.run_sweep_text(text, progress=False)
+    assert len(df) == 8 and df["error"].isna().all()
+    draws = df[[f"control.model_scale.{f}" for f in montecarlo.FIELDS] + ["sensors.current_noise_std_a"]]
+    assert draws.iloc[:2].values.tolist() == draws.iloc[6:].values.tolist()  # same draws per combination
+    assert ((draws.iloc[:, :4] >= 0.9) & (draws.iloc[:, :4] <= 1.1)).all().all()
+    s = montecarlo.summary(df)
+    assert [(c["speed_source"], c["flux_estimator"]) for c in s["combinations"]] == [
+        ("encoder", "pure"), ("encoder", "hybrid"), ("mras", "pure"), ("mras", "hybrid")]
+    for c in s["combinations"]:
+        lo, hi = c["wilson95"]
+        assert c["n"] == 2 and lo <= c["fraction"] <= hi
+        p = c["percentiles_finished"]["windows.pre.torque_ripple_std_pct"]
+        assert p["p5"] <= p["p50"] <= p["p95"]
+    assert "| encoder | pure |" in montecarlo.markdown(s)
+    png = montecarlo.figure(df, str(tmp_path / "mc.png"))
+    assert os.path.getsize(png) > 10_000
