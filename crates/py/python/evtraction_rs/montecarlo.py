@@ -153,7 +153,7 @@ def figure(df, path: str, target_rad_s: float = 400.0):
                 if len(x):
                     a.step(x, np.arange(1, len(x) + 1) / len(x), where="post", label=label)
             err = np.sort((g["windows.pre.speed_mean_rad_s"].astype(float) - target_rad_s).abs().dropna().to_numpy())
-            if len(err):  # noqa: SIM102
+            if len(err):
                 ax[1, 1].step(np.maximum(err, 1e-4), np.arange(1, len(err) + 1) / len(err), where="post", label=label)
     ax[0, 0].set(xlabel="R̂_s / R_s (bins of 0.02)", ylabel="held fraction", title="held against the R_s error", ylim=(-0.05, 1.05))
     ax[0, 1].set(xlabel="torque ripple σ, pre window [%]", ylabel="CDF (held cases)", title="torque ripple")
@@ -163,7 +163,8 @@ def figure(df, path: str, target_rad_s: float = 400.0):
     ax[1, 1].axvline(0.01 * target_rad_s, color="k", lw=0.8, ls="--")
     for a in ax.flat:
         a.grid(alpha=0.3)
-        a.legend(fontsize=8)
+        if a.get_legend_handles_labels()[0]:
+            a.legend(fontsize=8)
     n = len(df) // 4
     fig.suptitle(f"Test 1 Monte Carlo: {n} draws of R̂_s, L̂_d, L̂_q, Φ̂_f (±10 %) and noise σ (0–2 A)")
     fig.tight_layout()
