@@ -11,7 +11,6 @@ objects): tasks go to the Rust thread pool, a ``dask.distributed.Client``, a
 from __future__ import annotations
 
 import concurrent.futures as cf
-import hashlib
 import math
 import os
 import sys
@@ -239,11 +238,8 @@ def _execute(text: str, executor: Any, chunks: List[List[int]], threads: int) ->
     elif _is_dask_client(executor):
         from distributed import as_completed
 
-        tag = hashlib.sha256(text.encode()).hexdigest()[:12]
-        futures = [
-            executor.submit(_run_chunk, text, c, key=f"evtraction-sweep-{tag}-{c[0]}", pure=False)
-            for c in chunks
-        ]
+        # pure=False: a fresh key per task, so two sweeps (or chunkings) never share a result.
+        futures = [executor.submit(_run_chunk, text, c, pure=False) for c in chunks]
         try:
             for f in as_completed(futures):
                 yield f.result()
