@@ -178,6 +178,13 @@ impl<T: Real, S: SwitchSelector<T>> DriveController<T, S> {
         &mut self.selector
     }
 
+    /// Replaces the last selected state (the selector's `prev`) by `s`, when a decision other
+    /// than the selector's was applied (external control); the table's zero-vector choice then
+    /// minimises leg toggles from `s`.
+    pub fn set_last_choice(&mut self, s: SwitchState) {
+        self.prev = s;
+    }
+
     /// Flux estimator.
     pub fn estimator(&self) -> &FluxEstimator<T> {
         &self.estimator

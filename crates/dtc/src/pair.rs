@@ -258,6 +258,20 @@ impl<T: Real> PairDrive<T> {
         self.switches
     }
 
+    /// Replaces the decision of the last [`Self::update`] by `s` (external control): without the
+    /// one-sample delay `s` is applied over [k, k+1]; with it, `s` waits for [k+1, k+2] and the
+    /// state already pending stays applied. Returns the state applied over [k, k+1].
+    pub fn override_switch(&mut self, s: SwitchState, applied: SwitchState) -> SwitchState {
+        self.ctrl.set_last_choice(s);
+        if self.set.delay_one_sample {
+            self.pending = s;
+            applied
+        } else {
+            self.v_prev = s.voltage(self.set.v_dc_v);
+            s
+        }
+    }
+
     /// The voltage applied over the current interval [V].
     pub fn voltage(&self) -> AlphaBeta<T> {
         self.v_prev

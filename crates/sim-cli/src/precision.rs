@@ -19,6 +19,33 @@ pub trait ControlLink: Send + Sync {
     fn step(&mut self, s: &Sample) -> Result<Decision>;
     /// Short name for reports (`"host-f32"`, `"qemu"`).
     fn name(&self) -> &'static str;
+    /// An exact copy of the controller state (for snapshots, [`crate::external`]); `None` if
+    /// the controller cannot be copied (a target on the other end of a link).
+    fn boxed_clone(&self) -> Option<Box<dyn ControlLink>> {
+        None
+    }
+}
+
+/// A copy of a link that [`ControlLink::boxed_clone`] could not copy: every step fails with a
+/// typed error naming it (a snapshot of a processor-in-the-loop run cannot go on).
+struct Detached(&'static str);
+
+impl ControlLink for Detached {
+    fn step(&mut self, _: &Sample) -> Result<Decision> {
+        Err(crate::error::config_err(
+            "control.precision",
+            format!("a snapshot of a run with the `{}` controller cannot be stepped", self.0),
+        ))
+    }
+    fn name(&self) -> &'static str {
+        self.0
+    }
+}
+
+impl Clone for Box<dyn ControlLink> {
+    fn clone(&self) -> Self {
+        self.boxed_clone().unwrap_or_else(|| Box::new(Detached(self.name())))
+    }
 }
 
 /// The [`Init`] frame of a config (selector and speed source).
@@ -65,6 +92,7 @@ pub fn unit_f32(cfg: &Test1Config, net: Option<nn::AnyMlp<f64>>) -> Result<Drive
 }
 
 /// The host f32 controller.
+#[derive(Clone)]
 pub struct HostF32 {
     unit: DriveUnit<f32>,
 }
@@ -82,6 +110,9 @@ impl ControlLink for HostF32 {
     }
     fn name(&self) -> &'static str {
         "host-f32"
+    }
+    fn boxed_clone(&self) -> Option<Box<dyn ControlLink>> {
+        Some(Box::new(self.clone()))
     }
 }
 

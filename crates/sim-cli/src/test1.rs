@@ -58,6 +58,10 @@ pub const SIGNALS: &[Signal] = &Test1Row::SIGNALS;
 pub use crate::metrics::{ObserverSummary, Test1Metrics, Windows};
 
 /// A Test-1 simulation that can be stepped (Python `Simulation`) or run to the end.
+///
+/// `Clone` is the exact snapshot of the whole state (plant, controller, observer, noise source,
+/// metric accumulators, trace and its running digest), see [`crate::external`].
+#[derive(Clone)]
 pub struct Test1Sim {
     cfg: Test1Config,
     machine: Machine,
@@ -86,6 +90,22 @@ pub struct Test1Sim {
     i_limit: f64,
     /// The f32 controller (host or target) in place of `mras` + `ctrl`, if any.
     link: Option<Box<dyn ControlLink>>,
+}
+
+/// What the first half of a control step ([`Test1Sim::control`]) hands to the second.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Pending {
+    pub(crate) k: u64,
+    pub(crate) t: f64,
+    /// The plant sampled at t_k.
+    pub(crate) o: pmsm::MachineOutputs,
+    pub(crate) speed_ref: f64,
+    /// The controller's decision and internals at t_k.
+    pub(crate) out: DriveOutput<f64>,
+    pub(crate) est_speed: f64,
+    pub(crate) est_theta: f64,
+    /// The measured current i_αβ(k) [A] (noise included).
+    pub(crate) i_meas: AlphaBeta<f64>,
 }
 
 /// Rounds a time to a whole number of periods.
@@ -229,7 +249,13 @@ impl Test1Sim {
         &self.trace
     }
 
-    fn load_at(&self, k: u64) -> f64 {
+    /// The switch state S(k−1) and voltage v(k−1) [V] applied over the last period.
+    pub fn applied(&self) -> (SwitchState, AlphaBeta<f64>) {
+        (self.s_prev, self.v_prev)
+    }
+
+    /// Load torque [N·m] at control step `k` (scenario timeline or override).
+    pub fn load_at(&self, k: u64) -> f64 {
         if let Some(t) = self.load_override {
             return t;
         }
@@ -244,8 +270,21 @@ impl Test1Sim {
         }
     }
 
+    /// Stops recording the trace (rows are neither kept nor hashed; the digest reads `""`). For
+    /// external control loops that only need the state; call before the first step.
+    pub fn set_trace_off(&mut self) {
+        self.trace = Trace::disabled(SIGNALS.to_vec());
+    }
+
     /// Advances one control period.
     pub fn step(&mut self) -> Result<()> {
+        let p = self.control()?;
+        self.actuate(p, None)
+    }
+
+    /// First half of a control step (spec §3.7 steps 1–6): samples i(k), runs the observer and
+    /// the controller, and returns what the second half needs. The plant is not touched.
+    pub(crate) fn control(&mut self) -> Result<Pending> {
         let k = self.k;
         let t = k as f64 * self.ts;
         let o = self.machine.outputs(&self.x);
@@ -300,16 +339,28 @@ impl Test1Sim {
             self.obs_max_after_50ms = self.obs_max_after_50ms.max(e_speed.abs());
         }
         self.last_out = out;
+        Ok(Pending { k, t, o, speed_ref, out, est_speed, est_theta, i_meas })
+    }
+
+    /// Second half of a control step: applies the controller's decision, or `action` in its
+    /// place ([`crate::external`]), records the trace row and integrates the plant over [k, k+1].
+    pub(crate) fn actuate(&mut self, p: Pending, action: Option<crate::external::Action>) -> Result<()> {
+        let Pending { k, t, o, speed_ref, out, est_speed, est_theta, .. } = p;
+        let chosen = crate::external::chosen_switch(action, out.switch);
         let s_now = if self.cfg.control.delay_one_sample {
-            core::mem::replace(&mut self.s_pending, out.switch)
+            core::mem::replace(&mut self.s_pending, chosen)
         } else {
-            out.switch
+            chosen
         };
+        if action.is_some() {
+            self.ctrl.set_last_choice(chosen);
+        }
         let v_dc = self.cfg.inverter.v_dc_v;
         let duties = match self.cfg.control.controller {
             ControllerKind::AnnPwm => self.ctrl.selector().duties().map(PwmDuties),
             _ => None,
         };
+        let duties = crate::external::chosen_duties(action, duties);
         // Voltage over the period: the switch state's, or the period average of the PWM legs.
         let v = match duties {
             Some(d) => d.average_voltage(v_dc),

@@ -111,8 +111,13 @@ impl StreamDigest {
 }
 
 impl Clone for StreamDigest {
+    /// An inline hasher clones inline (no thread, the pending bytes copied); a worker's clone
+    /// starts its own worker from the state after every byte so far.
     fn clone(&self) -> Self {
-        Self::new(self.state())
+        match &self.mode {
+            Mode::Inline(h) => Self { pending: self.pending.clone(), mode: Mode::Inline(h.clone()) },
+            Mode::Worker { .. } => Self::new(self.state()),
+        }
     }
 }
 
@@ -299,6 +304,8 @@ pub struct Trace {
     decimation: u64,
     rows_seen: u64,
     hasher: StreamDigest,
+    /// Recording switched off ([`Trace::disabled`]).
+    off: bool,
 }
 
 impl Trace {
@@ -316,7 +323,27 @@ impl Trace {
             decimation: decimation.max(1),
             rows_seen: 0,
             hasher: StreamDigest::new(hasher),
+            off: false,
         }
+    }
+
+    /// A trace that records nothing: [`Self::record`] returns at once, no row is kept or hashed
+    /// and [`Self::digest`] is the empty string (no hashing thread is started).
+    pub fn disabled(signals: Vec<Signal>) -> Self {
+        Self {
+            columns: vec![Vec::new(); signals.len()],
+            signals,
+            log_time_ns: Vec::new(),
+            decimation: 1,
+            rows_seen: 0,
+            hasher: StreamDigest { pending: Vec::new(), mode: Mode::Inline(Sha256::new()) },
+            off: true,
+        }
+    }
+
+    /// True unless built by [`Self::disabled`].
+    pub fn is_recording(&self) -> bool {
+        !self.off
     }
 
     /// Records one full-resolution row at `t_ns` (integer nanoseconds). Every row enters the digest
@@ -324,6 +351,9 @@ impl Trace {
     #[inline]
     pub fn record(&mut self, t_ns: u64, row: &[f64]) {
         debug_assert_eq!(row.len(), self.signals.len());
+        if self.off {
+            return;
+        }
         let mut buf = [0u8; 8 * 32];
         for chunk in row.chunks(32) {
             for (b, v) in buf.chunks_exact_mut(8).zip(chunk) {
@@ -345,6 +375,9 @@ impl Trace {
 
     /// sha256 (hex) of the full-resolution trace so far.
     pub fn digest(&self) -> String {
+        if self.off {
+            return String::new();
+        }
         let out = self.hasher.state().finalize();
         out.iter().map(|b| format!("{b:02x}")).collect()
     }

@@ -41,5 +41,6 @@ pub use metrics::{
     EnergyMetrics, InverterMetrics, LaunchMetrics, StraightMetrics, Test2Metrics, TurnMetrics,
 };
 pub use signals::{InverterRow, MotorRow, N_COLS, SIGNALS, Test2Row, VehicleRow};
+pub(crate) use sim::Pending2;
 pub use sim::{Test2Sim, run};
 pub use vehicle;

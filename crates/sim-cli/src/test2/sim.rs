@@ -16,6 +16,9 @@ use pmsm::{AlphaBeta, Dq, Machine, MechParams};
 use vehicle::{Params, RhsContext, Scenario};
 
 /// A Test 2 simulation that can be stepped or run to the end.
+///
+/// `Clone` is the exact snapshot of the whole state (see [`crate::external`]).
+#[derive(Clone)]
 pub struct Test2Sim {
     cfg: Test2Config,
     p: Params,
@@ -38,6 +41,21 @@ pub struct Test2Sim {
     speed_override: Option<f64>,
     i_limit: f64,
     acc: Test2Acc,
+}
+
+/// What the first half of a Test 2 control step ([`Test2Sim::control`]) hands to the second.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Pending2 {
+    pub(crate) k: u64,
+    pub(crate) t: f64,
+    /// Steering angle δ [rad] and vehicle speed reference v* [m/s] at t_k.
+    pub(crate) delta: f64,
+    pub(crate) v_ref: f64,
+    /// Motor-shaft speed reference per side [rad/s].
+    pub(crate) motor_ref: [f64; 2],
+    pub(crate) i_ab: [AlphaBeta<f64>; 4],
+    pub(crate) psi_ab: [AlphaBeta<f64>; 4],
+    pub(crate) outs: [PairOutput<f64>; 2],
 }
 
 /// Index of the front motor of inverter `side` (0 = A, 1 = B) in wheel order.
@@ -157,6 +175,14 @@ impl Test2Sim {
     pub fn time_s(&self) -> f64 {
         self.k as f64 * self.ts
     }
+    /// The machine model (all four motors).
+    pub fn machine(&self) -> &Machine {
+        &self.machine
+    }
+    /// The vehicle parameters.
+    pub fn params(&self) -> &Params {
+        &self.p
+    }
     /// The coupled state.
     pub fn state(&self) -> &CoupledState {
         &self.x
@@ -185,8 +211,20 @@ impl Test2Sim {
         &self.drives
     }
 
+    /// Stops recording the trace (no row kept or hashed, the digest reads `""`); call before the
+    /// first step.
+    pub fn set_trace_off(&mut self) {
+        self.trace = Trace::disabled(SIGNALS.to_vec());
+    }
+
     /// Advances one control period (vehicle §7: sample → controllers → hold → N_sub RK4 sub-steps).
     pub fn step(&mut self) -> Result<()> {
+        let p = self.control();
+        self.actuate(p, None)
+    }
+
+    /// First half of a control step: timeline, sampling and both drives' decisions at t_k.
+    pub(crate) fn control(&mut self) -> Pending2 {
         let k = self.k;
         let t = k as f64 * self.ts;
         let (p, m) = (&self.p, &self.machine);
@@ -223,6 +261,19 @@ impl Test2Sim {
             };
             outs[side] = self.drives[side].update(&inp);
         }
+        Pending2 { k, t, delta, v_ref, motor_ref, i_ab, psi_ab, outs }
+    }
+
+    /// Second half of a control step: the drives' decisions, or `actions` (one switch state per
+    /// inverter, [`crate::external`]) in their place, held over N_sub RK4 sub-steps; records.
+    pub(crate) fn actuate(&mut self, pend: Pending2, actions: Option<[pmsm::SwitchState; 2]>) -> Result<()> {
+        let Pending2 { k, t, delta, motor_ref, i_ab, psi_ab, mut outs, .. } = pend;
+        if let Some(a) = actions {
+            for side in 0..2 {
+                outs[side].switch = self.drives[side].override_switch(a[side], outs[side].switch);
+            }
+        }
+        let (p, m) = (&self.p, &self.machine);
         let v_side = [self.drives[0].voltage(), self.drives[1].voltage()];
         self.ctx.set_steering(&vehicle::steering::wheel_angles_for(p, delta));
         // 4. N_sub RK4 sub-steps of the whole coupled state, inputs held (Decision 6); the first

@@ -1,0 +1,130 @@
+use super::env::{EnvSettings, GymEnv, Test1Env, Test2Env};
+use super::*;
+use crate::config::load_test1;
+use crate::test2::load_config;
+
+fn sim1() -> Test1Sim {
+    Test1Sim::new(load_test1("", &[]).unwrap()).unwrap()
+}
+
+fn sim2() -> Test2Sim {
+    Test2Sim::new(load_config("", &[]).unwrap()).unwrap()
+}
+
+/// A fixed, varied action sequence (switch states and duties).
+fn action(k: u64) -> Action {
+    if k % 7 == 3 {
+        Action::duties([0.2, 0.5, (k % 10) as f64 / 10.0]).unwrap()
+    } else {
+        Action::switch(((k * 5 + k / 9) % 8) as u8).unwrap()
+    }
+}
+
+#[test]
+fn no_action_is_the_built_in_step_and_echoing_the_built_in_decision_too() {
+    let mut plain = sim1();
+    let mut none = ExternalTest1::new(sim1());
+    let mut echo = ExternalTest1::new(sim1());
+    for _ in 0..3_000 {
+        plain.step().unwrap();
+        none.step(None).unwrap();
+        let s = echo.observe().unwrap().builtin_switch as u8;
+        echo.act(Some(Action::switch(s).unwrap())).unwrap();
+    }
+    let d = plain.trace().digest();
+    assert_eq!(none.sim().trace().digest(), d);
+    assert_eq!(echo.sim().trace().digest(), d);
+    assert_eq!(none.sim().plant_state(), plain.plant_state());
+}
+
+#[test]
+fn restore_then_the_same_actions_give_the_same_digest_and_the_log_replays_exactly() {
+    let mut x = ExternalTest1::new(sim1());
+    for k in 0..800 {
+        x.step(Some(action(k))).unwrap();
+    }
+    x.set_load_torque(Some(2.5));
+    let snap = x.clone();
+    for k in 800..1_600 {
+        x.step(Some(action(k))).unwrap();
+    }
+    let want = x.sim().trace().digest();
+    let mut y = snap.clone();
+    for k in 800..1_600 {
+        y.step(Some(action(k))).unwrap();
+    }
+    assert_eq!(y.sim().trace().digest(), want);
+    assert_eq!(y.sim().plant_state(), x.sim().plant_state());
+    // A different continuation from the snapshot differs (the test can fail).
+    let mut z = snap;
+    z.step(Some(Action::switch(7).unwrap())).unwrap();
+    for k in 801..1_600 {
+        z.step(Some(action(k))).unwrap();
+    }
+    assert_ne!(z.sim().trace().digest(), want);
+    // Encode → decode → replay.
+    let log = EventLog::decode(&x.log().encode()).unwrap();
+    assert_eq!(log.events(), x.log().events());
+    let r = ExternalTest1::replay(sim1(), &log.events()).unwrap();
+    assert_eq!(r.sim().trace().digest(), want);
+    assert!(EventLog::decode(b"garbage!").is_err());
+}
+
+#[test]
+fn invalid_actions_are_typed_errors() {
+    assert!(Action::switch(8).is_err());
+    assert!(Action::duties([0.5, 1.5, 0.0]).is_err());
+    assert!(Action::duties([f64::NAN, 0.0, 0.0]).is_err());
+}
+
+#[test]
+fn test2_no_action_matches_and_snapshots_are_exact() {
+    let mut plain = sim2();
+    let mut x = ExternalTest2::new(sim2());
+    for _ in 0..400 {
+        plain.step().unwrap();
+        x.step(None).unwrap();
+    }
+    assert_eq!(x.sim().trace().digest(), plain.trace().digest());
+    let a = |k: u64| [SwitchState((k % 8) as u8), SwitchState(((k / 3) % 8) as u8)];
+    let snap = x.clone();
+    for k in 0..300 {
+        x.step(Some(a(k))).unwrap();
+    }
+    let mut y = snap;
+    for k in 0..300 {
+        y.step(Some(a(k))).unwrap();
+    }
+    assert_eq!(y.sim().trace().digest(), x.sim().trace().digest());
+    assert_ne!(x.sim().trace().digest(), plain.trace().digest());
+    let r = ExternalTest2::replay(sim2(), &x.log().events()).unwrap();
+    assert_eq!(r.sim().trace().digest(), x.sim().trace().digest());
+}
+
+#[test]
+fn env_reset_is_deterministic_and_rewards_are_bounded() {
+    let mut e = Test1Env::new(load_test1("", &[]).unwrap(), None, EnvSettings::test1()).unwrap();
+    let run = |e: &mut Test1Env, seed| {
+        e.reset(seed).unwrap();
+        let mut obs = vec![0f32; Test1Env::OBS_LEN];
+        let mut acc = Vec::new();
+        for k in 0..600 {
+            let r = e.step(action(k)).unwrap();
+            assert!((-1.0..=0.0).contains(&r.reward), "{r:?}");
+            e.write_obs(&mut obs);
+            assert!(obs.iter().all(|v| (-1.0..=1.0).contains(v)));
+            acc.push(r.reward.to_bits());
+            if r.terminated {
+                break;
+            }
+        }
+        (acc, e.raw().speed_ref_rad_s)
+    };
+    let a = run(&mut e, 3);
+    assert_eq!(run(&mut e, 3), a);
+    assert_ne!(run(&mut e, 4).1, a.1);
+    let mut v = Test2Env::new(load_config("", &[]).unwrap(), EnvSettings::test2()).unwrap();
+    v.reset(1).unwrap();
+    let r = v.step([SwitchState(3), SwitchState(5)]).unwrap();
+    assert!((-1.0..=0.0).contains(&r.reward) && !r.truncated);
+}
