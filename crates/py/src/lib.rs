@@ -8,9 +8,11 @@
 #![warn(missing_docs)]
 
 mod convert;
+mod envs;
 mod errors;
 mod result;
 mod simulation;
+mod snapshot;
 mod stepped;
 mod training;
 mod vehicle_simulation;
@@ -115,6 +117,11 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<RunResult>()?;
     m.add_class::<Simulation>()?;
     m.add_class::<vehicle_simulation::VehicleSimulation>()?;
+    m.add_class::<snapshot::Snapshot>()?;
+    m.add_class::<envs::EnvCore>()?;
+    m.add_class::<envs::VecEnvCore>()?;
+    m.add_function(wrap_pyfunction!(snapshot::_restore_simulation, m)?)?;
+    m.add_function(wrap_pyfunction!(snapshot::_restore_vehicle_simulation, m)?)?;
     let x = errors::exceptions(py)?;
     m.add("EvtractionError", x.base.bind(py))?;
     m.add("ConfigError", x.config.bind(py))?;

@@ -3,8 +3,10 @@
 use crate::convert::config_text;
 use crate::errors::{config_error, guarded};
 use crate::result::RunResult;
+use crate::snapshot::{Held, Snapshot, reduce, wrong_kind};
 use crate::stepped::Stepped;
 use evtraction::config;
+use evtraction::external::{Event, EventLog};
 use evtraction::test1::Test1Sim;
 use numpy::PyArray1;
 use pyo3::prelude::*;
@@ -20,6 +22,17 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 #[pyclass(module = "evtraction_rs")]
 pub(crate) struct Simulation {
     core: Stepped<Test1Sim>,
+    /// Every input since construction (pickling replays it).
+    log: EventLog,
+    /// The DTNC weights document given at construction, if any.
+    weights: Option<String>,
+}
+
+impl Simulation {
+    /// From a replayed simulation (unpickling).
+    pub(crate) fn from_parts(sim: Test1Sim, config: String, weights: Option<String>, log: EventLog) -> Self {
+        Self { core: Stepped::new((sim, config)), log, weights }
+    }
 }
 
 fn finite(py: Python<'_>, name: &str, v: Option<f64>) -> PyResult<Option<f64>> {
@@ -47,7 +60,7 @@ impl Simulation {
             let net = weights.as_deref().map(evtraction::models::parse).transpose()?;
             Ok((Test1Sim::with_network(cfg, net)?, config::to_toml(&cfg)))
         }));
-        Ok(Self { core: Stepped::new(guarded(py, r)?) })
+        Ok(Self { core: Stepped::new(guarded(py, r)?), log: EventLog::default(), weights })
     }
 
     /// Advances ``n`` control periods (default 1). Long batches run without the GIL.
@@ -55,12 +68,18 @@ impl Simulation {
     /// Raises ``DivergenceError`` if the plant diverges (the state is then the diverged one).
     #[pyo3(signature = (n=1))]
     fn step(&mut self, py: Python<'_>, n: u64) -> PyResult<()> {
-        self.core.advance(py, n)
+        let k0 = self.core.sim.step_index();
+        let r = self.core.advance(py, n);
+        self.log.push_n(Event::Step, self.core.sim.step_index() - k0);
+        r
     }
 
     /// Steps to the end of the scenario (``scenario.t_end_s``); does nothing if already there.
     fn run_to_end(&mut self, py: Python<'_>) -> PyResult<()> {
-        self.core.run_to_end(py)
+        let k0 = self.core.sim.step_index();
+        let r = self.core.run_to_end(py);
+        self.log.push_n(Event::Step, self.core.sim.step_index() - k0);
+        r
     }
 
     /// The plant state as a float64 array ``[psi_d, psi_q, speed_mech, theta_mech]``:
@@ -105,14 +124,18 @@ impl Simulation {
     /// scenario's reference profile.
     #[pyo3(signature = (speed_mech))]
     fn set_speed_ref(&mut self, py: Python<'_>, speed_mech: Option<f64>) -> PyResult<()> {
-        self.core.sim.set_speed_ref(finite(py, "speed_ref", speed_mech)?);
+        let w = finite(py, "speed_ref", speed_mech)?;
+        self.log.push(Event::SpeedRef(w));
+        self.core.sim.set_speed_ref(w);
         Ok(())
     }
 
     /// Overrides the load torque [N·m] from now on; ``None`` returns to the scenario timeline.
     #[pyo3(signature = (torque_nm))]
     fn set_load_torque(&mut self, py: Python<'_>, torque_nm: Option<f64>) -> PyResult<()> {
-        self.core.sim.set_load_torque(finite(py, "load_torque", torque_nm)?);
+        let t = finite(py, "load_torque", torque_nm)?;
+        self.log.push(Event::Load(t));
+        self.core.sim.set_load_torque(t);
         Ok(())
     }
 
@@ -141,6 +164,26 @@ impl Simulation {
     /// A snapshot of the run so far as a ``Result`` (metrics, trace, writers).
     fn result(&self) -> RunResult {
         self.core.result()
+    }
+
+    /// An exact snapshot of the whole state (plant, controller, observer, noise, metrics,
+    /// trace and digest): ``restore(snap)`` returns to it, any number of times.
+    fn snapshot(&self) -> Snapshot {
+        Snapshot { held: Held::Sim1(Box::new((self.core.sim.clone(), self.log.clone()))) }
+    }
+
+    /// Returns to ``snap`` (taken from a ``Simulation``); the same steps then give the same
+    /// ``digest``.
+    fn restore(&mut self, snap: &Snapshot) -> PyResult<()> {
+        let Held::Sim1(b) = &snap.held else { return Err(wrong_kind(snap, "Simulation")) };
+        (self.core.sim, self.log) = (b.0.clone(), b.1.clone());
+        Ok(())
+    }
+
+    /// Pickles as (config, DTNC weights, input log); unpickling replays the inputs (bit-exact).
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
+        let args = (self.core.config().to_string(), self.weights.clone(), self.log.encode());
+        reduce(py, "_restore_simulation", args)
     }
 
     fn __repr__(&self) -> String {

@@ -4,7 +4,9 @@
 use crate::convert::config_text;
 use crate::errors::{config_error, guarded};
 use crate::result::RunResult;
+use crate::snapshot::{Held, Snapshot, reduce, wrong_kind};
 use crate::stepped::Stepped;
+use evtraction::external::{Event, EventLog};
 use evtraction::test2::{Test2Sim, load_config};
 use numpy::PyArray1;
 use pyo3::prelude::*;
@@ -19,6 +21,15 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 #[pyclass(module = "evtraction_rs")]
 pub(crate) struct VehicleSimulation {
     core: Stepped<Test2Sim>,
+    /// Every input since construction (pickling replays it).
+    log: EventLog,
+}
+
+impl VehicleSimulation {
+    /// From a replayed simulation (unpickling).
+    pub(crate) fn from_parts(sim: Test2Sim, config: String, log: EventLog) -> Self {
+        Self { core: Stepped::new((sim, config)), log }
+    }
 }
 
 #[pymethods]
@@ -36,13 +47,16 @@ impl VehicleSimulation {
             let toml = evtraction::config::to_toml(&cfg);
             Ok((Test2Sim::new(cfg)?, toml))
         }));
-        Ok(Self { core: Stepped::new(guarded(py, r)?) })
+        Ok(Self { core: Stepped::new(guarded(py, r)?), log: EventLog::default() })
     }
 
     /// Advances ``n`` control periods (default 1); long batches run without the GIL.
     #[pyo3(signature = (n=1))]
     fn step(&mut self, py: Python<'_>, n: u64) -> PyResult<()> {
-        self.core.advance(py, n)
+        let k0 = self.core.sim.step_index();
+        let r = self.core.advance(py, n);
+        self.log.push_n(Event::Step, self.core.sim.step_index() - k0);
+        r
     }
 
     /// Steers δ [rad] (front-axle reference angle, ISO: positive = left) from the next step on;
@@ -58,6 +72,7 @@ impl VehicleSimulation {
                 format!("steering must be finite, |δ| ≤ 0.5 rad (got {d})"),
             ));
         }
+        self.log.push(Event::Steering(delta_rad));
         self.core.sim.set_steering(delta_rad);
         Ok(())
     }
@@ -75,6 +90,7 @@ impl VehicleSimulation {
                 format!("speed_ref must be in [0, 60] m/s (got {v})"),
             ));
         }
+        self.log.push(Event::SpeedRef(v_mps));
         self.core.sim.set_speed_ref(v_mps);
         Ok(())
     }
@@ -136,6 +152,24 @@ impl VehicleSimulation {
     /// A snapshot of the run so far as a ``Result``.
     fn result(&self) -> RunResult {
         self.core.result()
+    }
+
+    /// An exact snapshot of the whole state; ``restore(snap)`` returns to it.
+    fn snapshot(&self) -> Snapshot {
+        Snapshot { held: Held::Sim2(Box::new((self.core.sim.clone(), self.log.clone()))) }
+    }
+
+    /// Returns to ``snap`` (taken from a ``VehicleSimulation``).
+    fn restore(&mut self, snap: &Snapshot) -> PyResult<()> {
+        let Held::Sim2(b) = &snap.held else { return Err(wrong_kind(snap, "VehicleSimulation")) };
+        (self.core.sim, self.log) = (b.0.clone(), b.1.clone());
+        Ok(())
+    }
+
+    /// Pickles as (config, input log); unpickling replays the inputs (bit-exact).
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyTuple>> {
+        let args = (self.core.config().to_string(), None, self.log.encode());
+        reduce(py, "_restore_vehicle_simulation", args)
     }
 
     fn __repr__(&self) -> String {

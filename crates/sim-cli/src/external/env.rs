@@ -205,6 +205,7 @@ pub struct Test1Env {
     rng: Rng,
     steps: u64,
     ref_now: f64,
+    seed: Option<u64>,
 }
 
 impl Test1Env {
@@ -215,7 +216,18 @@ impl Test1Env {
         t.set_trace_off();
         let lim = Limits::of(&cfg.motor, cfg.inverter.v_dc_v, &set);
         let x = ExternalTest1::new(t.clone());
-        Ok(Self { template: Arc::new(t), cfg, net, set, lim, x, rng: Rng(0), steps: 0, ref_now: 0.0 })
+        Ok(Self {
+            template: Arc::new(t),
+            cfg,
+            net,
+            set,
+            lim,
+            x,
+            rng: Rng(0),
+            steps: 0,
+            ref_now: 0.0,
+            seed: None,
+        })
     }
     /// The limits in force.
     pub fn limits(&self) -> Limits {
@@ -236,6 +248,26 @@ impl Test1Env {
     /// Actions taken in this episode.
     pub fn episode_step(&self) -> u64 {
         self.steps
+    }
+
+    /// The seed of the last reset (`None` before the first).
+    pub fn episode_seed(&self) -> Option<u64> {
+        self.seed
+    }
+
+    /// Rebuilds an episode exactly: `reset(seed)` then every action of `log` (an
+    /// [`EventLog::encode`] of [`ExternalTest1::log`]) in order. With `seed = None` only checks
+    /// that the log is empty of actions (a never-reset environment).
+    pub fn restore_episode(&mut self, seed: Option<u64>, log: &[u8]) -> Result<()> {
+        let events = super::EventLog::decode(log)?.events();
+        let Some(seed) = seed else { return Ok(()) };
+        self.reset(seed)?;
+        for e in events {
+            if let super::Event::Act(Some(a)) = e {
+                self.step(a)?;
+            }
+        }
+        Ok(())
     }
 
     fn draw_reference(&mut self) {
@@ -270,6 +302,7 @@ impl GymEnv for Test1Env {
             sim.set_trace_off();
         }
         self.x = ExternalTest1::new(sim);
+        self.seed = Some(seed);
         self.rng = Rng(seed);
         self.steps = 0;
         self.draw_reference();
@@ -367,6 +400,7 @@ pub struct Test2Env {
     x: ExternalTest2,
     rng: Rng,
     steps: u64,
+    seed: Option<u64>,
 }
 
 impl Test2Env {
@@ -377,7 +411,7 @@ impl Test2Env {
         t.set_trace_off();
         let lim = Limits::of(&cfg.motor, cfg.inverter.v_dc_v, &set);
         let x = ExternalTest2::new(t.clone());
-        Ok(Self { template: Arc::new(t), cfg, set, lim, x, rng: Rng(0), steps: 0 })
+        Ok(Self { template: Arc::new(t), cfg, set, lim, x, rng: Rng(0), steps: 0, seed: None })
     }
     /// The limits in force.
     pub fn limits(&self) -> Limits {
@@ -394,6 +428,26 @@ impl Test2Env {
     /// The raw observation at the current instant.
     pub fn raw(&self) -> &Test2Obs {
         &self.x.obs
+    }
+    /// The seed of the last reset.
+    pub fn episode_seed(&self) -> Option<u64> {
+        self.seed
+    }
+    /// Actions taken in this episode.
+    pub fn episode_step(&self) -> u64 {
+        self.steps
+    }
+    /// As [`Test1Env::restore_episode`].
+    pub fn restore_episode(&mut self, seed: Option<u64>, log: &[u8]) -> Result<()> {
+        let events = super::EventLog::decode(log)?.events();
+        let Some(seed) = seed else { return Ok(()) };
+        self.reset(seed)?;
+        for e in events {
+            if let super::Event::Act2(Some(a)) = e {
+                self.step(a)?;
+            }
+        }
+        Ok(())
     }
     fn draw_reference(&mut self) {
         if self.set.random_reference && self.steps.is_multiple_of(self.set.ref_hold_steps) {
@@ -425,6 +479,7 @@ impl GymEnv for Test2Env {
             sim.set_trace_off();
         }
         self.x = ExternalTest2::new(sim);
+        self.seed = Some(seed);
         self.rng = Rng(seed);
         self.steps = 0;
         self.draw_reference();

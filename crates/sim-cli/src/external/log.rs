@@ -24,6 +24,8 @@ pub enum Event {
     Steering(Option<f64>),
     /// The trace was switched off.
     TraceOff,
+    /// One whole built-in control step (`Test1Sim::step` / `Test2Sim::step`).
+    Step,
 }
 
 struct Node {
@@ -53,6 +55,23 @@ impl EventLog {
         }
         let prev = self.head.take();
         self.head = Some(Arc::new(Node { ev, count: 1, prev }));
+    }
+
+    /// Appends `n` equal events.
+    pub fn push_n(&mut self, ev: Event, n: u64) {
+        if n == 0 {
+            return;
+        }
+        self.push(ev);
+        let extra = n - 1;
+        if let Some(h) = self.head.as_mut().and_then(Arc::get_mut) {
+            h.count += extra;
+            self.len += extra;
+        } else {
+            for _ in 0..extra {
+                self.push(ev);
+            }
+        }
     }
 
     /// Number of events.
@@ -118,6 +137,7 @@ impl EventLog {
                     opt(&mut w, x)
                 }
                 Event::TraceOff => w.push(9),
+                Event::Step => w.push(10),
             }
         }
         w.iter().flat_map(|x| x.to_le_bytes()).collect()
@@ -160,6 +180,7 @@ impl EventLog {
                 7 => Event::Load(opt(&mut next)?),
                 8 => Event::Steering(opt(&mut next)?),
                 9 => Event::TraceOff,
+                10 => Event::Step,
                 _ => return Err(bad()),
             };
             if count == 0 {

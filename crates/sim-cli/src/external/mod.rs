@@ -30,7 +30,8 @@ use crate::error::{Result, config_err};
 use crate::test1::{Pending, Test1Sim};
 use crate::test2::Pending2;
 use crate::test2::Test2Sim;
-use pmsm::{PwmDuties, SwitchState};
+use pmsm::PwmDuties;
+pub use pmsm::SwitchState;
 
 /// What the outside applies over one control period [k, k+1].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -264,6 +265,12 @@ impl ExternalTest1 {
         self.sim.set_trace_off();
     }
 
+    /// Consumes the wrapper, returning the simulation (a pending first half-step, if any, stays
+    /// done: use only between whole steps).
+    pub fn into_sim(self) -> Test1Sim {
+        self.sim
+    }
+
     /// Rebuilds the state reached by `events` from a fresh simulation `sim` (bit-exact: the
     /// engine is deterministic).
     pub fn replay(sim: Test1Sim, events: &[Event]) -> Result<Self> {
@@ -280,6 +287,13 @@ impl ExternalTest1 {
                 Event::SpeedRef(w) => x.set_speed_ref(w),
                 Event::Load(t) => x.set_load_torque(t),
                 Event::TraceOff => x.set_trace_off(),
+                Event::Step => {
+                    if x.pending.is_some() {
+                        return Err(config_err("snapshot", "a whole step inside a split one"));
+                    }
+                    x.log.push(Event::Step);
+                    x.sim.step()?;
+                }
             }
         }
         Ok(x)
@@ -487,6 +501,10 @@ impl ExternalTest2 {
         self.log.push(Event::TraceOff);
         self.sim.set_trace_off();
     }
+    /// Consumes the wrapper, returning the simulation.
+    pub fn into_sim(self) -> Test2Sim {
+        self.sim
+    }
     /// Rebuilds the state reached by `events` from a fresh `sim`.
     pub fn replay(sim: Test2Sim, events: &[Event]) -> Result<Self> {
         let mut x = Self::new(sim);
@@ -502,6 +520,13 @@ impl ExternalTest2 {
                 Event::SpeedRef(v) => x.set_speed_ref(v),
                 Event::Steering(d) => x.set_steering(d),
                 Event::TraceOff => x.set_trace_off(),
+                Event::Step => {
+                    if x.pending.is_some() {
+                        return Err(config_err("snapshot", "a whole step inside a split one"));
+                    }
+                    x.log.push(Event::Step);
+                    x.sim.step()?;
+                }
             }
         }
         Ok(x)

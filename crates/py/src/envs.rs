@@ -1,0 +1,671 @@
+//! The native cores of the gymnasium environments in `evtraction_rs.envs`: one environment
+//! (`EnvCore`) and N environments stepped in one call without the GIL (`VecEnvCore`). The episode
+//! logic (reference generator, reward, termination, normalisation) is the engine's
+//! `evtraction::external::env`; this file converts actions and observations.
+
+use crate::convert::config_text;
+use crate::errors::{config_error, engine_error, guarded};
+use crate::snapshot::{Held, Snapshot, wrong_kind};
+use evtraction::external::env::{
+    EnvSettings, GymEnv, OBS1_NAMES, OBS2_NAMES, StepResult, Test1Env, Test2Env,
+};
+use evtraction::external::{Action, SwitchState, TEST2_OBS_NAMES, Test1Obs};
+use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
+use pyo3::prelude::*;
+use pyo3::types::{PyBytes, PyDict};
+use rayon::prelude::*;
+use std::panic::{AssertUnwindSafe, catch_unwind};
+
+/// Rows kept for `render()` (the last window).
+const WINDOW: usize = 1000;
+
+/// The environment kinds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Kind {
+    /// Test 1, Discrete(8).
+    Dtc,
+    /// Test 1, Box(0, 1, (3,)).
+    Duty,
+    /// Test 2, MultiDiscrete([8, 8]).
+    Ev,
+}
+
+/// One environment and its render window.
+#[derive(Clone)]
+pub(crate) enum EnvState {
+    One { env: Box<Test1Env>, kind: Kind, window: Window },
+    Two { env: Box<Test2Env>, window: Window },
+}
+
+/// A ring of the last [`WINDOW`] rows of a few signals (for `render`).
+#[derive(Clone, Default)]
+pub(crate) struct Window {
+    rows: Vec<[f64; 7]>,
+    next: usize,
+}
+
+impl Window {
+    fn push(&mut self, r: [f64; 7]) {
+        if self.rows.len() < WINDOW {
+            self.rows.push(r);
+        } else {
+            self.rows[self.next] = r;
+        }
+        self.next = (self.next + 1) % WINDOW;
+    }
+    fn clear(&mut self) {
+        self.rows.clear();
+        self.next = 0;
+    }
+    fn ordered(&self) -> Vec<[f64; 7]> {
+        if self.rows.len() < WINDOW {
+            self.rows.clone()
+        } else {
+            let mut v = self.rows[self.next..].to_vec();
+            v.extend_from_slice(&self.rows[..self.next]);
+            v
+        }
+    }
+}
+
+const WINDOW1: [&str; 7] =
+    ["t_s", "speed_mech_rad_s", "speed_ref_rad_s", "torque_nm", "torque_ref_nm", "flux_wb", "flux_ref_wb"];
+const WINDOW2: [&str; 7] =
+    ["t_s", "vx_m_s", "v_ref_m_s", "torque_nm.a", "torque_ref_nm.a", "torque_nm.b", "torque_ref_nm.b"];
+
+fn row1(o: &Test1Obs) -> [f64; 7] {
+    [o.t_s, o.speed_mech_rad_s, o.speed_ref_rad_s, o.torque_nm, o.torque_ref_nm, o.flux_wb, o.flux_ref_wb]
+}
+
+/// The action of one environment, converted with the GIL held.
+#[derive(Clone, Copy, Debug)]
+pub(crate) enum Act {
+    One(Action),
+    Two([SwitchState; 2]),
+}
+
+impl EnvState {
+    fn obs_len(&self) -> usize {
+        match self {
+            Self::One { .. } => Test1Env::OBS_LEN,
+            Self::Two { .. } => Test2Env::OBS_LEN,
+        }
+    }
+    fn reset(&mut self, seed: u64) -> evtraction::Result<()> {
+        match self {
+            Self::One { env, window, .. } => {
+                env.reset(seed)?;
+                window.clear();
+                window.push(row1(env.raw()));
+            }
+            Self::Two { env, window } => {
+                env.reset(seed)?;
+                window.clear();
+                window.push(row2(env));
+            }
+        }
+        Ok(())
+    }
+    fn step(&mut self, a: Act) -> evtraction::Result<StepResult> {
+        match (self, a) {
+            (Self::One { env, window, .. }, Act::One(a)) => {
+                let r = env.step(a)?;
+                window.push(row1(env.raw()));
+                Ok(r)
+            }
+            (Self::Two { env, window }, Act::Two(a)) => {
+                let r = env.step(a)?;
+                window.push(row2(env));
+                Ok(r)
+            }
+            _ => Err(evtraction::error::config_err("action", "action of another environment kind")),
+        }
+    }
+    fn write_obs(&self, out: &mut [f32]) {
+        match self {
+            Self::One { env, .. } => env.write_obs(out),
+            Self::Two { env, .. } => env.write_obs(out),
+        }
+    }
+    fn kind(&self) -> Kind {
+        match self {
+            Self::One { kind, .. } => *kind,
+            Self::Two { .. } => Kind::Ev,
+        }
+    }
+}
+
+fn row2(env: &Test2Env) -> [f64; 7] {
+    let o = env.raw();
+    let m = |s: usize| 2 * s + o.master[s] as usize;
+    [
+        o.t_s,
+        o.vx_m_s,
+        o.v_ref_m_s,
+        o.torque_nm[m(0)],
+        o.torque_ref_nm[0],
+        o.torque_nm[m(1)],
+        o.torque_ref_nm[1],
+    ]
+}
+
+fn kind_of(py: Python<'_>, name: &str) -> PyResult<Kind> {
+    match name {
+        "dtc" => Ok(Kind::Dtc),
+        "duty" => Ok(Kind::Duty),
+        "ev" => Ok(Kind::Ev),
+        _ => {
+            Err(config_error(py, Some("kind"), format!("unknown environment kind `{name}` (dtc, duty, ev)")))
+        }
+    }
+}
+
+/// Reads the episode settings from a dict (unknown keys are a `ConfigError`).
+fn settings(py: Python<'_>, kind: Kind, d: Option<&Bound<'_, PyDict>>) -> PyResult<EnvSettings> {
+    let mut s = if kind == Kind::Ev { EnvSettings::test2() } else { EnvSettings::test1() };
+    let Some(d) = d else { return Ok(s) };
+    for (k, v) in d.iter() {
+        let k: String = k.extract()?;
+        let f = || v.extract::<f64>();
+        match k.as_str() {
+            "episode_steps" => s.episode_steps = v.extract()?,
+            "ref_hold_steps" => s.ref_hold_steps = v.extract()?,
+            "ref_max" => s.ref_max = f()?,
+            "random_reference" => s.random_reference = v.extract()?,
+            "w_torque" => s.w_torque = f()?,
+            "w_flux" => s.w_flux = f()?,
+            "w_speed" => s.w_speed = f()?,
+            "w_switching" => s.w_switching = f()?,
+            "current_limit_a" => s.current_limit_a = if v.is_none() { f64::NAN } else { f()? },
+            "speed_limit_rad_s" => s.speed_limit_rad_s = if v.is_none() { f64::NAN } else { f()? },
+            "trace" => s.trace = v.extract()?,
+            _ => return Err(config_error(py, Some(&k), format!("unknown environment setting `{k}`"))),
+        }
+    }
+    Ok(s)
+}
+
+fn build(
+    py: Python<'_>,
+    kind: Kind,
+    config: Option<&Bound<'_, PyAny>>,
+    overrides: Option<&Bound<'_, PyDict>>,
+    set: EnvSettings,
+) -> PyResult<EnvState> {
+    let text = config_text(py, config, overrides)?;
+    let r = catch_unwind(AssertUnwindSafe(|| -> evtraction::Result<EnvState> {
+        Ok(match kind {
+            Kind::Ev => {
+                let cfg = evtraction::test2::load_config(&text, &[])?;
+                EnvState::Two { env: Box::new(Test2Env::new(cfg, set)?), window: Window::default() }
+            }
+            _ => {
+                let cfg = evtraction::config::load_test1(&text, &[])?;
+                EnvState::One {
+                    env: Box::new(Test1Env::new(cfg, None, set)?),
+                    kind,
+                    window: Window::default(),
+                }
+            }
+        })
+    }));
+    guarded(py, r)
+}
+
+fn action(py: Python<'_>, kind: Kind, a: &Bound<'_, PyAny>) -> PyResult<Act> {
+    let bad = |m: String| config_error(py, Some("action"), m);
+    let r = match kind {
+        Kind::Dtc => {
+            let c: i64 = a.extract().map_err(|_| bad(format!("expected an int 0..=7, got {a}")))?;
+            Action::switch(u8::try_from(c).unwrap_or(u8::MAX)).map(Act::One)
+        }
+        Kind::Duty => {
+            let d: [f64; 3] = match a.extract::<PyReadonlyArray1<f32>>() {
+                Ok(arr) => {
+                    let s = arr.as_slice().map_err(|e| bad(e.to_string()))?;
+                    if s.len() != 3 {
+                        return Err(bad(format!("expected 3 duty cycles, got {}", s.len())));
+                    }
+                    [s[0] as f64, s[1] as f64, s[2] as f64]
+                }
+                Err(_) => a.extract().map_err(|_| bad(format!("expected 3 duty cycles, got {a}")))?,
+            };
+            Action::duties(d).map(Act::One)
+        }
+        Kind::Ev => {
+            let c: [i64; 2] = match a.extract::<PyReadonlyArray1<i64>>() {
+                Ok(arr) => {
+                    let s = arr.as_slice().map_err(|e| bad(e.to_string()))?;
+                    if s.len() != 2 {
+                        return Err(bad(format!("expected 2 switch states, got {}", s.len())));
+                    }
+                    [s[0], s[1]]
+                }
+                Err(_) => a.extract().map_err(|_| bad(format!("expected 2 switch states, got {a}")))?,
+            };
+            if c.iter().any(|x| !(0..=7).contains(x)) {
+                return Err(bad(format!("switch states must be 0..=7 (got {c:?})")));
+            }
+            Ok(Act::Two([SwitchState(c[0] as u8), SwitchState(c[1] as u8)]))
+        }
+    };
+    r.map_err(|e| engine_error(py, e))
+}
+
+/// One environment (the native half of the classes of ``evtraction_rs.envs``).
+#[pyclass(module = "evtraction_rs")]
+pub(crate) struct EnvCore {
+    st: EnvState,
+    obs: Vec<f32>,
+}
+
+#[pymethods]
+impl EnvCore {
+    /// ``EnvCore(kind, config=None, settings=None, **overrides)``; ``kind`` is ``"dtc"``,
+    /// ``"duty"`` or ``"ev"``, ``settings`` a dict of episode settings.
+    #[new]
+    #[pyo3(signature = (kind, config=None, settings=None, **overrides))]
+    fn new(
+        py: Python<'_>,
+        kind: &str,
+        config: Option<&Bound<'_, PyAny>>,
+        settings: Option<&Bound<'_, PyDict>>,
+        overrides: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Self> {
+        let kind = kind_of(py, kind)?;
+        let set = self::settings(py, kind, settings)?;
+        let st = build(py, kind, config, overrides, set)?;
+        Ok(Self { obs: vec![0.0; st.obs_len()], st })
+    }
+
+    /// Starts an episode; returns the normalised observation (float32).
+    fn reset<'py>(&mut self, py: Python<'py>, seed: u64) -> PyResult<Bound<'py, PyArray1<f32>>> {
+        let r = catch_unwind(AssertUnwindSafe(|| self.st.reset(seed)));
+        guarded(py, r)?;
+        self.st.write_obs(&mut self.obs);
+        Ok(PyArray1::from_slice(py, &self.obs))
+    }
+
+    /// One action → ``(obs, reward, terminated, truncated)``.
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        action: &Bound<'py, PyAny>,
+    ) -> PyResult<(Bound<'py, PyArray1<f32>>, f64, bool, bool)> {
+        let a = self::action(py, self.st.kind(), action)?;
+        let r = catch_unwind(AssertUnwindSafe(|| self.st.step(a)));
+        let r = guarded(py, r)?;
+        self.st.write_obs(&mut self.obs);
+        Ok((PyArray1::from_slice(py, &self.obs), r.reward, r.terminated, r.truncated))
+    }
+
+    /// Names of the normalised observation entries.
+    #[getter]
+    fn obs_names(&self) -> Vec<&'static str> {
+        match self.st {
+            EnvState::One { .. } => OBS1_NAMES.to_vec(),
+            EnvState::Two { .. } => OBS2_NAMES.to_vec(),
+        }
+    }
+
+    /// The raw (SI) observation at the current instant: name → float. Test 1: what the built-in
+    /// controller reads (estimates, references, sector, its own decision) and the true plant values.
+    fn raw<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        match &self.st {
+            EnvState::One { env, .. } => {
+                for (s, v) in Test1Obs::SIGNALS.iter().zip(env.raw().to_array()) {
+                    d.set_item(s.name, v)?;
+                }
+            }
+            EnvState::Two { env, .. } => {
+                for (n, v) in TEST2_OBS_NAMES.iter().zip(env.raw().to_vec()) {
+                    d.set_item(*n, v)?;
+                }
+            }
+        }
+        Ok(d)
+    }
+
+    /// The raw observation as a float64 array in the order of ``raw_names``.
+    fn raw_array<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        match &self.st {
+            EnvState::One { env, .. } => PyArray1::from_slice(py, &env.raw().to_array()),
+            EnvState::Two { env, .. } => PyArray1::from_vec(py, env.raw().to_vec()),
+        }
+    }
+
+    /// Names of ``raw_array``'s entries.
+    #[getter]
+    fn raw_names(&self) -> Vec<&'static str> {
+        match self.st {
+            EnvState::One { .. } => Test1Obs::SIGNALS.iter().map(|s| s.name).collect(),
+            EnvState::Two { .. } => TEST2_OBS_NAMES.to_vec(),
+        }
+    }
+
+    /// Limits in force: ``current_a``, ``speed_rad_s``, ``torque_nm``, ``flux_wb``.
+    fn limits<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let l = match &self.st {
+            EnvState::One { env, .. } => env.limits(),
+            EnvState::Two { env, .. } => env.limits(),
+        };
+        let d = PyDict::new(py);
+        d.set_item("current_a", l.current_a)?;
+        d.set_item("speed_rad_s", l.speed_rad_s)?;
+        d.set_item("torque_nm", l.torque_nm)?;
+        d.set_item("flux_wb", l.flux_wb)?;
+        Ok(d)
+    }
+
+    /// The last window (up to 1000 control periods): name → float64 array.
+    fn window<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let (rows, names) = match &self.st {
+            EnvState::One { window, .. } => (window.ordered(), WINDOW1),
+            EnvState::Two { window, .. } => (window.ordered(), WINDOW2),
+        };
+        let d = PyDict::new(py);
+        for (j, n) in names.iter().enumerate() {
+            d.set_item(*n, PyArray1::from_vec(py, rows.iter().map(|r| r[j]).collect()))?;
+        }
+        Ok(d)
+    }
+
+    /// sha256 of the trace of this episode (``""`` unless built with ``trace=True``).
+    #[getter]
+    fn digest(&self) -> String {
+        match &self.st {
+            EnvState::One { env, .. } => env.inner().sim().trace().digest(),
+            EnvState::Two { env, .. } => env.inner().sim().trace().digest(),
+        }
+    }
+
+    /// Metrics of the episode so far (those of ``run("test1")`` / ``run("test2")``).
+    fn metrics<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let v = match &self.st {
+            EnvState::One { env, .. } => serde_json::to_value(env.inner().sim().metrics()),
+            EnvState::Two { env, .. } => serde_json::to_value(env.inner().sim().metrics()),
+        };
+        crate::convert::json_to_py(py, &v.expect("metrics serialise"))
+    }
+
+    /// An exact snapshot (simulation, episode counters, reference generator, window).
+    fn snapshot(&self) -> Snapshot {
+        Snapshot { held: Held::Env(Box::new(self.st.clone())) }
+    }
+
+    /// Returns to ``snap`` (from an environment of the same kind).
+    fn restore(&mut self, snap: &Snapshot) -> PyResult<()> {
+        match &snap.held {
+            Held::Env(s) if s.kind() == self.st.kind() && s.obs_len() == self.st.obs_len() => {
+                self.st = (**s).clone();
+                self.st.write_obs(&mut self.obs);
+                Ok(())
+            }
+            _ => Err(wrong_kind(snap, "environment of this kind")),
+        }
+    }
+
+    /// ``(seed, log)`` of the episode: the last reset's seed (``None`` before the first) and its
+    /// input log (bytes); ``restore_episode`` rebuilds the state from them (pickling).
+    fn episode<'py>(&self, py: Python<'py>) -> (Option<u64>, Bound<'py, PyBytes>) {
+        let (seed, log) = match &self.st {
+            EnvState::One { env, .. } => (env.episode_seed(), env.inner().log().encode()),
+            EnvState::Two { env, .. } => (env.episode_seed(), env.inner().log().encode()),
+        };
+        (seed, PyBytes::new(py, &log))
+    }
+
+    /// Rebuilds the episode of ``episode()`` by replay (bit-exact).
+    fn restore_episode(&mut self, py: Python<'_>, seed: Option<u64>, log: Vec<u8>) -> PyResult<()> {
+        let st = &mut self.st;
+        let r = py.detach(|| {
+            catch_unwind(AssertUnwindSafe(|| match st {
+                EnvState::One { env, window, .. } => {
+                    env.restore_episode(seed, &log)?;
+                    window.clear();
+                    Ok(())
+                }
+                EnvState::Two { env, window } => {
+                    env.restore_episode(seed, &log)?;
+                    window.clear();
+                    Ok(())
+                }
+            }))
+        });
+        guarded(py, r)?;
+        self.st.write_obs(&mut self.obs);
+        Ok(())
+    }
+}
+
+/// N environments of one kind stepped in one call, the GIL released, with gymnasium's
+/// next-step autoreset: after an episode ends, that environment's next ``step`` resets it (the
+/// action is ignored, reward 0, not terminated, not truncated).
+#[pyclass(module = "evtraction_rs")]
+pub(crate) struct VecEnvCore {
+    envs: Vec<EnvState>,
+    needs_reset: Vec<bool>,
+    seeds: Vec<u64>,
+    threads: usize,
+    kind: Kind,
+}
+
+/// The next autoreset seed of an environment (splitmix64 of the last one).
+fn next_seed(s: u64) -> u64 {
+    let mut z = s.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+#[pymethods]
+impl VecEnvCore {
+    /// ``VecEnvCore(kind, num_envs, threads=1, config=None, settings=None, **overrides)``.
+    /// ``threads > 1`` splits the environments over that many worker threads (results do not
+    /// depend on it: each environment is stepped by one thread, in its own order).
+    #[new]
+    #[pyo3(signature = (kind, num_envs, threads=1, config=None, settings=None, **overrides))]
+    fn new(
+        py: Python<'_>,
+        kind: &str,
+        num_envs: usize,
+        threads: usize,
+        config: Option<&Bound<'_, PyAny>>,
+        settings: Option<&Bound<'_, PyDict>>,
+        overrides: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Self> {
+        if num_envs == 0 {
+            return Err(config_error(py, Some("num_envs"), "num_envs must be >= 1".into()));
+        }
+        let kind = kind_of(py, kind)?;
+        let set = self::settings(py, kind, settings)?;
+        let one = build(py, kind, config, overrides, set)?;
+        Ok(Self {
+            envs: vec![one; num_envs],
+            needs_reset: vec![false; num_envs],
+            seeds: vec![0; num_envs],
+            threads: threads.max(1),
+            kind,
+        })
+    }
+
+    /// Number of environments.
+    #[getter]
+    fn num_envs(&self) -> usize {
+        self.envs.len()
+    }
+
+    /// Length of one normalised observation.
+    #[getter]
+    fn obs_len(&self) -> usize {
+        self.envs[0].obs_len()
+    }
+
+    /// Resets every environment; environment i gets ``seeds[i]``. Returns obs (N, L) float32.
+    fn reset<'py>(&mut self, py: Python<'py>, seeds: Vec<u64>) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        if seeds.len() != self.envs.len() {
+            return Err(config_error(
+                py,
+                Some("seed"),
+                format!("{} seeds for {} envs", seeds.len(), self.envs.len()),
+            ));
+        }
+        let (envs, threads) = (&mut self.envs, self.threads);
+        let r = py.detach(|| {
+            catch_unwind(AssertUnwindSafe(|| -> evtraction::Result<()> {
+                for_each(envs, threads, |i, e| e.reset(seeds[i]))?;
+                Ok(())
+            }))
+        });
+        guarded(py, r)?;
+        self.seeds.clone_from(&seeds);
+        self.needs_reset.iter_mut().for_each(|f| *f = false);
+        Ok(self.observations(py))
+    }
+
+    /// One action per environment → ``(obs (N, L) float32, rewards (N,) float64, terminated (N,),
+    /// truncated (N,))``. ``actions``: int (N,) for ``dtc``, float (N, 3) for ``duty``, int (N, 2)
+    /// for ``ev``.
+    #[allow(clippy::type_complexity)]
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        actions: &Bound<'py, PyAny>,
+    ) -> PyResult<(
+        Bound<'py, PyArray2<f32>>,
+        Bound<'py, PyArray1<f64>>,
+        Bound<'py, PyArray1<bool>>,
+        Bound<'py, PyArray1<bool>>,
+    )> {
+        let n = self.envs.len();
+        let acts = self.actions(py, actions)?;
+        let mut res = vec![StepResult::default(); n];
+        let (envs, flags, seeds, threads) =
+            (&mut self.envs, &mut self.needs_reset, &mut self.seeds, self.threads);
+        let r = py.detach(|| {
+            catch_unwind(AssertUnwindSafe(|| -> evtraction::Result<()> {
+                let mut work: Vec<(&mut EnvState, &mut bool, &mut u64, &mut StepResult, Act)> = envs
+                    .iter_mut()
+                    .zip(flags.iter_mut())
+                    .zip(seeds.iter_mut())
+                    .zip(res.iter_mut())
+                    .zip(acts.iter())
+                    .map(|((((e, f), s), r), a)| (e, f, s, r, *a))
+                    .collect();
+                let one = |w: &mut (&mut EnvState, &mut bool, &mut u64, &mut StepResult, Act)| {
+                    let (e, f, s, r, a) = w;
+                    if **f {
+                        **s = next_seed(**s);
+                        e.reset(**s)?;
+                        **r = StepResult::default();
+                        **f = false;
+                    } else {
+                        **r = e.step(*a)?;
+                        **f = r.terminated || r.truncated;
+                    }
+                    Ok(())
+                };
+                if threads > 1 && work.len() > 1 {
+                    let chunk = work.len().div_ceil(threads);
+                    work.par_chunks_mut(chunk).try_for_each(|c| c.iter_mut().try_for_each(one))
+                } else {
+                    work.iter_mut().try_for_each(one)
+                }
+            }))
+        });
+        guarded(py, r)?;
+        let rew: Vec<f64> = res.iter().map(|r| r.reward).collect();
+        let term: Vec<bool> = res.iter().map(|r| r.terminated).collect();
+        let trunc: Vec<bool> = res.iter().map(|r| r.truncated).collect();
+        Ok((
+            self.observations(py),
+            PyArray1::from_vec(py, rew),
+            PyArray1::from_vec(py, term),
+            PyArray1::from_vec(py, trunc),
+        ))
+    }
+
+    /// The raw observation of environment ``i`` (see ``EnvCore.raw``).
+    fn raw_array<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        match self.envs.get(i) {
+            Some(EnvState::One { env, .. }) => Ok(PyArray1::from_slice(py, &env.raw().to_array())),
+            Some(EnvState::Two { env, .. }) => Ok(PyArray1::from_vec(py, env.raw().to_vec())),
+            None => Err(pyo3::exceptions::PyIndexError::new_err(format!("no environment {i}"))),
+        }
+    }
+}
+
+impl VecEnvCore {
+    fn observations<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f32>> {
+        let l = self.envs[0].obs_len();
+        let mut buf = vec![0f32; self.envs.len() * l];
+        for (e, out) in self.envs.iter().zip(buf.chunks_exact_mut(l)) {
+            e.write_obs(out);
+        }
+        PyArray1::from_vec(py, buf).reshape([self.envs.len(), l]).expect("N x L")
+    }
+
+    fn actions(&self, py: Python<'_>, a: &Bound<'_, PyAny>) -> PyResult<Vec<Act>> {
+        let n = self.envs.len();
+        let bad = |m: String| config_error(py, Some("action"), m);
+        let wrap = |r: evtraction::Result<Action>| r.map(Act::One).map_err(|e| engine_error(py, e));
+        match self.kind {
+            Kind::Dtc => {
+                let v: Vec<i64> = a.extract().map_err(|_| bad("expected N ints 0..=7".into()))?;
+                if v.len() != n {
+                    return Err(bad(format!("{} actions for {n} envs", v.len())));
+                }
+                v.iter().map(|&c| wrap(Action::switch(u8::try_from(c).unwrap_or(u8::MAX)))).collect()
+            }
+            Kind::Duty => {
+                let arr: PyReadonlyArray2<f64> = match a.extract::<PyReadonlyArray2<f64>>() {
+                    Ok(x) => x,
+                    Err(_) => {
+                        let np = py.import("numpy")?;
+                        np.call_method1("asarray", (a, "float64"))?
+                            .extract()
+                            .map_err(|_| bad("expected (N, 3) duties".into()))?
+                    }
+                };
+                let x = arr.as_array();
+                if x.shape() != [n, 3] {
+                    return Err(bad(format!("expected ({n}, 3) duties, got {:?}", x.shape())));
+                }
+                (0..n).map(|i| wrap(Action::duties([x[[i, 0]], x[[i, 1]], x[[i, 2]]]))).collect()
+            }
+            Kind::Ev => {
+                let v: Vec<[i64; 2]> =
+                    a.extract().map_err(|_| bad("expected (N, 2) switch states".into()))?;
+                if v.len() != n {
+                    return Err(bad(format!("{} actions for {n} envs", v.len())));
+                }
+                v.iter()
+                    .map(|c| {
+                        if c.iter().any(|x| !(0..=7).contains(x)) {
+                            Err(bad(format!("switch states must be 0..=7 (got {c:?})")))
+                        } else {
+                            Ok(Act::Two([SwitchState(c[0] as u8), SwitchState(c[1] as u8)]))
+                        }
+                    })
+                    .collect()
+            }
+        }
+    }
+}
+
+/// Runs `f(i, env)` over every environment, split over `threads` rayon workers (`1`: inline).
+fn for_each(
+    envs: &mut [EnvState],
+    threads: usize,
+    f: impl Fn(usize, &mut EnvState) -> evtraction::Result<()> + Sync,
+) -> evtraction::Result<()> {
+    if threads > 1 && envs.len() > 1 {
+        let chunk = envs.len().div_ceil(threads);
+        envs.par_chunks_mut(chunk)
+            .enumerate()
+            .try_for_each(|(c, es)| es.iter_mut().enumerate().try_for_each(|(j, e)| f(c * chunk + j, e)))
+    } else {
+        envs.iter_mut().enumerate().try_for_each(|(i, e)| f(i, e))
+    }
+}
