@@ -30,11 +30,11 @@ pub(crate) enum Kind {
     Ev,
 }
 
-/// One environment and its render window.
+/// One environment (its whole state: what a snapshot copies).
 #[derive(Clone)]
 pub(crate) enum EnvState {
-    One { env: Box<Test1Env>, kind: Kind, window: Window },
-    Two { env: Box<Test2Env>, window: Window },
+    One { env: Box<Test1Env>, kind: Kind },
+    Two { env: Box<Test2Env> },
 }
 
 /// A ring of the last [`WINDOW`] rows of a few signals (for `render`).
@@ -93,32 +93,22 @@ impl EnvState {
     }
     fn reset(&mut self, seed: u64) -> evtraction::Result<()> {
         match self {
-            Self::One { env, window, .. } => {
-                env.reset(seed)?;
-                window.clear();
-                window.push(row1(env.raw()));
-            }
-            Self::Two { env, window } => {
-                env.reset(seed)?;
-                window.clear();
-                window.push(row2(env));
-            }
+            Self::One { env, .. } => env.reset(seed),
+            Self::Two { env } => env.reset(seed),
         }
-        Ok(())
     }
     fn step(&mut self, a: Act) -> evtraction::Result<StepResult> {
         match (self, a) {
-            (Self::One { env, window, .. }, Act::One(a)) => {
-                let r = env.step(a)?;
-                window.push(row1(env.raw()));
-                Ok(r)
-            }
-            (Self::Two { env, window }, Act::Two(a)) => {
-                let r = env.step(a)?;
-                window.push(row2(env));
-                Ok(r)
-            }
+            (Self::One { env, .. }, Act::One(a)) => env.step(a),
+            (Self::Two { env }, Act::Two(a)) => env.step(a),
             _ => Err(evtraction::error::config_err("action", "action of another environment kind")),
+        }
+    }
+    /// The row of the render window at the current instant.
+    fn window_row(&self) -> [f64; 7] {
+        match self {
+            Self::One { env, .. } => row1(env.raw()),
+            Self::Two { env } => row2(env),
         }
     }
     fn write_obs(&self, out: &mut [f32]) {
@@ -197,14 +187,13 @@ fn build(
         Ok(match kind {
             Kind::Ev => {
                 let cfg = evtraction::test2::load_config(&text, &[])?;
-                EnvState::Two { env: Box::new(Test2Env::new(cfg, set)?), window: Window::default() }
+                EnvState::Two { env: Box::new(Test2Env::new(cfg, set)?) }
             }
             _ => {
                 let cfg = evtraction::config::load_test1(&text, &[])?;
                 EnvState::One {
                     env: Box::new(Test1Env::new(cfg, None, set)?),
                     kind,
-                    window: Window::default(),
                 }
             }
         })
@@ -257,6 +246,9 @@ fn action(py: Python<'_>, kind: Kind, a: &Bound<'_, PyAny>) -> PyResult<Act> {
 pub(crate) struct EnvCore {
     st: EnvState,
     obs: Vec<f32>,
+    /// What `render` plots: a view of what this object did, not part of the state (snapshots
+    /// leave it alone).
+    window: Window,
 }
 
 #[pymethods]
@@ -275,13 +267,15 @@ impl EnvCore {
         let kind = kind_of(py, kind)?;
         let set = self::settings(py, kind, settings)?;
         let st = build(py, kind, config, overrides, set)?;
-        Ok(Self { obs: vec![0.0; st.obs_len()], st })
+        Ok(Self { obs: vec![0.0; st.obs_len()], st, window: Window::default() })
     }
 
     /// Starts an episode; returns the normalised observation (float32).
     fn reset<'py>(&mut self, py: Python<'py>, seed: u64) -> PyResult<Bound<'py, PyArray1<f32>>> {
         let r = catch_unwind(AssertUnwindSafe(|| self.st.reset(seed)));
         guarded(py, r)?;
+        self.window.clear();
+        self.window.push(self.st.window_row());
         self.st.write_obs(&mut self.obs);
         Ok(PyArray1::from_slice(py, &self.obs))
     }
@@ -295,6 +289,7 @@ impl EnvCore {
         let a = self::action(py, self.st.kind(), action)?;
         let r = catch_unwind(AssertUnwindSafe(|| self.st.step(a)));
         let r = guarded(py, r)?;
+        self.window.push(self.st.window_row());
         self.st.write_obs(&mut self.obs);
         Ok((PyArray1::from_slice(py, &self.obs), r.reward, r.terminated, r.truncated))
     }
@@ -360,9 +355,10 @@ impl EnvCore {
 
     /// The last window (up to 1000 control periods): name → float64 array.
     fn window<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let (rows, names) = match &self.st {
-            EnvState::One { window, .. } => (window.ordered(), WINDOW1),
-            EnvState::Two { window, .. } => (window.ordered(), WINDOW2),
+        let rows = self.window.ordered();
+        let names = match &self.st {
+            EnvState::One { .. } => WINDOW1,
+            EnvState::Two { .. } => WINDOW2,
         };
         let d = PyDict::new(py);
         for (j, n) in names.iter().enumerate() {
@@ -421,19 +417,12 @@ impl EnvCore {
         let st = &mut self.st;
         let r = py.detach(|| {
             catch_unwind(AssertUnwindSafe(|| match st {
-                EnvState::One { env, window, .. } => {
-                    env.restore_episode(seed, &log)?;
-                    window.clear();
-                    Ok(())
-                }
-                EnvState::Two { env, window } => {
-                    env.restore_episode(seed, &log)?;
-                    window.clear();
-                    Ok(())
-                }
+                EnvState::One { env, .. } => env.restore_episode(seed, &log),
+                EnvState::Two { env } => env.restore_episode(seed, &log),
             }))
         });
         guarded(py, r)?;
+        self.window.clear();
         self.st.write_obs(&mut self.obs);
         Ok(())
     }
@@ -635,8 +624,12 @@ impl VecEnvCore {
                 (0..n).map(|i| wrap(Action::duties([x[[i, 0]], x[[i, 1]], x[[i, 2]]]))).collect()
             }
             Kind::Ev => {
-                let v: Vec<[i64; 2]> =
-                    a.extract().map_err(|_| bad("expected (N, 2) switch states".into()))?;
+                let v: Vec<[i64; 2]> = match a.extract::<PyReadonlyArray2<i64>>() {
+                    Ok(x) if x.as_array().shape()[1] == 2 => {
+                        x.as_array().rows().into_iter().map(|r| [r[0], r[1]]).collect()
+                    }
+                    _ => a.extract().map_err(|_| bad("expected (N, 2) switch states".into()))?,
+                };
                 if v.len() != n {
                     return Err(bad(format!("{} actions for {n} envs", v.len())));
                 }
