@@ -191,10 +191,7 @@ fn build(
             }
             _ => {
                 let cfg = evtraction::config::load_test1(&text, &[])?;
-                EnvState::One {
-                    env: Box::new(Test1Env::new(cfg, None, set)?),
-                    kind,
-                }
+                EnvState::One { env: Box::new(Test1Env::new(cfg, None, set)?), kind }
             }
         })
     }));

@@ -298,7 +298,7 @@ macro_rules! trace_row {
 /// full-resolution rows.
 #[derive(Clone)]
 pub struct Trace {
-    signals: Vec<Signal>,
+    signals: std::sync::Arc<[Signal]>,
     columns: Vec<Vec<f64>>,
     log_time_ns: Vec<u64>,
     decimation: u64,
@@ -318,7 +318,7 @@ impl Trace {
         }
         Self {
             columns: vec![Vec::new(); signals.len()],
-            signals,
+            signals: signals.into(),
             log_time_ns: Vec::new(),
             decimation: decimation.max(1),
             rows_seen: 0,
@@ -327,12 +327,13 @@ impl Trace {
         }
     }
 
-    /// A trace that records nothing: [`Self::record`] returns at once, no row is kept or hashed
-    /// and [`Self::digest`] is the empty string (no hashing thread is started).
+    /// A trace that records nothing: [`Self::record`] returns at once, no row is kept or hashed,
+    /// [`Self::columns`] is empty and [`Self::digest`] is the empty string (no hashing thread is
+    /// started; a clone is cheap).
     pub fn disabled(signals: Vec<Signal>) -> Self {
         Self {
-            columns: vec![Vec::new(); signals.len()],
-            signals,
+            columns: Vec::new(),
+            signals: signals.into(),
             log_time_ns: Vec::new(),
             decimation: 1,
             rows_seen: 0,
@@ -386,13 +387,14 @@ impl Trace {
     pub fn signals(&self) -> &[Signal] {
         &self.signals
     }
-    /// Kept columns, in signal order.
+    /// Kept columns, in signal order (none if [`Self::disabled`]).
     pub fn columns(&self) -> &[Vec<f64>] {
         &self.columns
     }
     /// Column by name.
     pub fn column(&self, name: &str) -> Option<&[f64]> {
-        self.signals.iter().position(|s| s.name == name).map(|i| self.columns[i].as_slice())
+        let i = self.signals.iter().position(|s| s.name == name)?;
+        Some(self.columns.get(i).map_or(&[][..], |c| c.as_slice()))
     }
     /// log_time of each kept row [ns].
     pub fn log_time_ns(&self) -> &[u64] {

@@ -195,10 +195,9 @@ pub const OBS1_NAMES: [&str; 16] = [
 /// Test 1 (Table 1 motor on the bench) as an episodic environment.
 #[derive(Clone)]
 pub struct Test1Env {
-    /// The simulation at t = 0 (trace off), cloned at every reset.
-    template: Arc<Test1Sim>,
-    cfg: Test1Config,
-    net: Option<nn::AnyMlp<f64>>,
+    /// The simulation at t = 0 (trace off), cloned at every reset, with its config and network
+    /// (shared: a clone of the environment does not copy them).
+    template: Arc<(Test1Sim, Test1Config, Option<nn::AnyMlp<f64>>)>,
     set: EnvSettings,
     lim: Limits,
     x: ExternalTest1,
@@ -217,9 +216,7 @@ impl Test1Env {
         let lim = Limits::of(&cfg.motor, cfg.inverter.v_dc_v, &set);
         let x = ExternalTest1::new(t.clone());
         Ok(Self {
-            template: Arc::new(t),
-            cfg,
-            net,
+            template: Arc::new((t, cfg, net)),
             set,
             lim,
             x,
@@ -293,11 +290,8 @@ impl GymEnv for Test1Env {
     const OBS_LEN: usize = OBS1_NAMES.len();
 
     fn reset(&mut self, seed: u64) -> Result<()> {
-        let mut sim = if self.set.trace {
-            Test1Sim::with_network(self.cfg, self.net)?
-        } else {
-            (*self.template).clone()
-        };
+        let (t, cfg, net) = &*self.template;
+        let mut sim = if self.set.trace { Test1Sim::with_network(*cfg, *net)? } else { t.clone() };
         if !self.set.trace {
             sim.set_trace_off();
         }
@@ -393,8 +387,8 @@ const V_LIM_M_S: f64 = 60.0;
 /// Test 2 (the vehicle, two shared inverters) as an episodic environment.
 #[derive(Clone)]
 pub struct Test2Env {
-    template: Arc<Test2Sim>,
-    cfg: Test2Config,
+    /// The simulation at t = 0 (trace off) and its config, shared.
+    template: Arc<(Test2Sim, Test2Config)>,
     set: EnvSettings,
     lim: Limits,
     x: ExternalTest2,
@@ -407,11 +401,11 @@ impl Test2Env {
     /// Builds the environment.
     pub fn new(cfg: Test2Config, set: EnvSettings) -> Result<Self> {
         set.validate()?;
-        let mut t = Test2Sim::new(cfg.clone())?;
+        let mut t = Test2Sim::new(cfg)?;
         t.set_trace_off();
         let lim = Limits::of(&cfg.motor, cfg.inverter.v_dc_v, &set);
         let x = ExternalTest2::new(t.clone());
-        Ok(Self { template: Arc::new(t), cfg, set, lim, x, rng: Rng(0), steps: 0, seed: None })
+        Ok(Self { template: Arc::new((t, cfg)), set, lim, x, rng: Rng(0), steps: 0, seed: None })
     }
     /// The limits in force.
     pub fn limits(&self) -> Limits {
@@ -473,8 +467,7 @@ impl GymEnv for Test2Env {
     const OBS_LEN: usize = OBS2_NAMES.len();
 
     fn reset(&mut self, seed: u64) -> Result<()> {
-        let mut sim =
-            if self.set.trace { Test2Sim::new(self.cfg.clone())? } else { (*self.template).clone() };
+        let mut sim = if self.set.trace { Test2Sim::new(self.template.1)? } else { self.template.0.clone() };
         if !self.set.trace {
             sim.set_trace_off();
         }
