@@ -29,15 +29,17 @@ KEYS = ("torque_ripple_std_pct", "flux_ripple_std_pct", "switching_frequency_hz"
 
 
 def config(t_end: float) -> dict:
-    return {
-        "control": {"controller": "dtc", "speed_source": "encoder"},
-        "scenario": {
+    """Test 1 with the DTC's references on the encoder; shortened (load step and windows moved
+    inside) unless ``t_end`` is the scenario's 1 s."""
+    cfg = {"control": {"controller": "dtc", "speed_source": "encoder"}}
+    if t_end != 1.0:
+        cfg["scenario"] = {
             "t_end_s": t_end,
             "load_step_s": 0.7 * t_end,
             "window_pre_s": [0.5 * t_end, 0.6 * t_end],
             "window_post_s": [0.8 * t_end, t_end],
-        },
-    }
+        }
+    return cfg
 
 
 def make(t_end: float):
@@ -99,8 +101,8 @@ def table(r: dict) -> str:
 
 def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--t-end", type=float, default=0.2)
-    ap.add_argument("--lambdas", default="0,0.02,0.05,0.1,0.2")
+    ap.add_argument("--t-end", type=float, default=1.0)
+    ap.add_argument("--lambdas", default="0,0.002,0.004,0.006,0.008,0.01")
     a = ap.parse_args(argv)
     r = compare(a.t_end, [float(x) for x in a.lambdas.split(",")])
     for lam, w in r["all"].items():

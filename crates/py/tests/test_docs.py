@@ -55,7 +55,7 @@ def test_the_quickstart_simulation_runs_half_a_second():
     assert m["windows"]["pre"]["t0_s"] == 0.3 and m["windows"]["pre"]["t1_s"] == 0.4
 
 
-@pytest.mark.parametrize("module", ["evtraction_rs", "evtraction_rs.figures"])
+@pytest.mark.parametrize("module", ["evtraction_rs", "evtraction_rs.figures", "evtraction_rs.envs"])
 def test_docstring_examples(module, tmp_path, monkeypatch):
     import importlib
 

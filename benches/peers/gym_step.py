@@ -1,0 +1,81 @@
+"""evtraction side of the gymnasium peer comparison (run by gym_vs_gem.sh).
+
+Times, in one process: (1) one ``evtraction/IPMSM-DTC-v0`` environment made with
+``gymnasium.make`` (wrappers included: OrderEnforcing, PassiveEnvChecker) stepping the fixed
+switching sequence of gem_step.py; (2) ``evtraction_rs.envs.VectorEnv`` with 64 environments, one
+and two threads; (3) ``snapshot()`` + ``restore()`` of that environment from Python (trace off).
+Prints one JSON line per measurement.
+"""
+
+import argparse
+import json
+import time
+
+import gymnasium as gym
+import numpy as np
+
+import evtraction_rs
+import evtraction_rs.envs  # noqa: F401
+
+ACTIVE = [0b100, 0b110, 0b010, 0b011, 0b001, 0b101]
+
+
+def action(k: int) -> int:
+    return ACTIVE[(k // 40) % 6] if k % 4 == 0 else 0
+
+
+def kwargs(steps):
+    return dict(episode_steps=steps + 1, current_limit_a=1e9, speed_limit_rad_s=1e9, random_reference=False)
+
+
+def single(steps: int) -> dict:
+    env = gym.make("evtraction/IPMSM-DTC-v0", **kwargs(steps))
+    env.reset(seed=0)
+    acts = [action(k) for k in range(steps)]
+    t0 = time.perf_counter()
+    for a in acts:
+        env.step(a)
+    dt = time.perf_counter() - t0
+    return {"engine": "evtraction_rs " + evtraction_rs.__version__, "level": "gymnasium.make env.step",
+            "steps": steps, "seconds": round(dt, 6), "steps_per_s": round(steps / dt, 1)}
+
+
+def vector(steps: int, n: int, threads: int) -> dict:
+    v = evtraction_rs.envs.VectorEnv("evtraction/IPMSM-DTC-v0", num_envs=n, threads=threads, **kwargs(steps))
+    v.reset(seed=0)
+    acts = [np.full(n, action(k), dtype=np.int64) for k in range(steps)]
+    t0 = time.perf_counter()
+    for a in acts:
+        v.step(a)
+    dt = time.perf_counter() - t0
+    return {"engine": "evtraction_rs " + evtraction_rs.__version__, "level": f"VectorEnv {n} envs, {threads} thread(s)",
+            "steps": steps * n, "seconds": round(dt, 6), "steps_per_s": round(steps * n / dt, 1)}
+
+
+def snapshot(reps: int) -> dict:
+    env = evtraction_rs.envs.IPMSMDTCEnv()
+    env.reset(seed=0)
+    for k in range(500):
+        env.step(k % 8)
+    c = env._core
+    t0 = time.perf_counter()
+    for _ in range(reps):
+        c.restore(c.snapshot())
+    dt = time.perf_counter() - t0
+    return {"engine": "evtraction_rs " + evtraction_rs.__version__, "level": "snapshot()+restore() from Python, trace off",
+            "reps": reps, "us_per_pair": round(dt / reps * 1e6, 3)}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--steps", type=int, default=50_000)
+    ap.add_argument("--vec-steps", type=int, default=2_000)
+    a = ap.parse_args()
+    print(json.dumps(single(a.steps)), flush=True)
+    for th in (1, 2):
+        print(json.dumps(vector(a.vec_steps, 64, th)), flush=True)
+    print(json.dumps(snapshot(50_000)), flush=True)
+
+
+if __name__ == "__main__":
+    main()
