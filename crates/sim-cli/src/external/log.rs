@@ -10,7 +10,8 @@ use std::sync::Arc;
 /// One input of a run.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Event {
-    /// The first half of a control step ran (the observation at t_k was taken).
+    /// The first half of a control step ran (the observation at t_k was taken) before the inputs
+    /// that follow; logged only then (an action implies it otherwise).
     Observe,
     /// Test 1: the second half of a step with this action (`None`: built-in decision).
     Act(Option<Action>),

@@ -198,12 +198,15 @@ pub struct ExternalTest1 {
     pending: Option<Pending>,
     obs: Test1Obs,
     log: EventLog,
+    /// The pending first half-step is in the log (logged only when an input follows it before
+    /// the action; otherwise the action implies it).
+    observe_logged: bool,
 }
 
 impl ExternalTest1 {
     /// Wraps a simulation (at any step; its inputs so far are not in [`Self::log`]).
     pub fn new(sim: Test1Sim) -> Self {
-        Self { sim, pending: None, obs: Test1Obs::default(), log: EventLog::default() }
+        Self { sim, pending: None, obs: Test1Obs::default(), log: EventLog::default(), observe_logged: false }
     }
 
     /// The simulation (read only: every input goes through this wrapper so that the log is
@@ -228,7 +231,6 @@ impl ExternalTest1 {
             let p = self.sim.control()?;
             self.obs = Test1Obs::of(&self.sim, &p);
             self.pending = Some(p);
-            self.log.push(Event::Observe);
         }
         Ok(&self.obs)
     }
@@ -238,7 +240,16 @@ impl ExternalTest1 {
         self.observe()?;
         let p = self.pending.take().expect("observed above");
         self.log.push(Event::Act(action));
+        self.observe_logged = false;
         self.sim.actuate(p, action)
+    }
+
+    /// Logs the pending first half-step before an input that follows it.
+    fn log_observe(&mut self) {
+        if self.pending.is_some() && !self.observe_logged {
+            self.log.push(Event::Observe);
+            self.observe_logged = true;
+        }
     }
 
     /// [`Self::act`] then [`Self::observe`] of the next instant.
@@ -249,18 +260,21 @@ impl ExternalTest1 {
 
     /// Overrides Ω* [rad/s] from the next first half-step on (see [`Test1Sim::set_speed_ref`]).
     pub fn set_speed_ref(&mut self, w: Option<f64>) {
+        self.log_observe();
         self.log.push(Event::SpeedRef(w));
         self.sim.set_speed_ref(w);
     }
 
     /// Overrides the load torque [N·m] (see [`Test1Sim::set_load_torque`]).
     pub fn set_load_torque(&mut self, t: Option<f64>) {
+        self.log_observe();
         self.log.push(Event::Load(t));
         self.sim.set_load_torque(t);
     }
 
     /// Switches the trace off (see [`Test1Sim::set_trace_off`]).
     pub fn set_trace_off(&mut self) {
+        self.log_observe();
         self.log.push(Event::TraceOff);
         self.sim.set_trace_off();
     }
@@ -445,12 +459,14 @@ pub struct ExternalTest2 {
     pending: Option<Pending2>,
     obs: Test2Obs,
     log: EventLog,
+    /// As in [`ExternalTest1`].
+    observe_logged: bool,
 }
 
 impl ExternalTest2 {
     /// Wraps a simulation.
     pub fn new(sim: Test2Sim) -> Self {
-        Self { sim, pending: None, obs: Test2Obs::default(), log: EventLog::default() }
+        Self { sim, pending: None, obs: Test2Obs::default(), log: EventLog::default(), observe_logged: false }
     }
     /// The simulation.
     pub fn sim(&self) -> &Test2Sim {
@@ -470,7 +486,6 @@ impl ExternalTest2 {
             let p = self.sim.control();
             self.obs = Test2Obs::of(&self.sim, &p);
             self.pending = Some(p);
-            self.log.push(Event::Observe);
         }
         &self.obs
     }
@@ -479,7 +494,14 @@ impl ExternalTest2 {
         self.observe();
         let p = self.pending.take().expect("observed above");
         self.log.push(Event::Act2(actions));
+        self.observe_logged = false;
         self.sim.actuate(p, actions)
+    }
+    fn log_observe(&mut self) {
+        if self.pending.is_some() && !self.observe_logged {
+            self.log.push(Event::Observe);
+            self.observe_logged = true;
+        }
     }
     /// [`Self::act`] then [`Self::observe`].
     pub fn step(&mut self, actions: Option<[SwitchState; 2]>) -> Result<&Test2Obs> {
@@ -488,16 +510,19 @@ impl ExternalTest2 {
     }
     /// Overrides v* [m/s] (see [`Test2Sim::set_speed_ref`]).
     pub fn set_speed_ref(&mut self, v: Option<f64>) {
+        self.log_observe();
         self.log.push(Event::SpeedRef(v));
         self.sim.set_speed_ref(v);
     }
     /// Overrides δ [rad] (see [`Test2Sim::set_steering`]).
     pub fn set_steering(&mut self, d: Option<f64>) {
+        self.log_observe();
         self.log.push(Event::Steering(d));
         self.sim.set_steering(d);
     }
     /// Switches the trace off.
     pub fn set_trace_off(&mut self) {
+        self.log_observe();
         self.log.push(Event::TraceOff);
         self.sim.set_trace_off();
     }

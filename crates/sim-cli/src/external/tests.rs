@@ -44,6 +44,11 @@ fn restore_then_the_same_actions_give_the_same_digest_and_the_log_replays_exactl
         x.step(Some(action(k))).unwrap();
     }
     x.set_load_torque(Some(2.5));
+    // An input between the observation and the action: the observation came first.
+    x.observe().unwrap();
+    x.set_speed_ref(Some(123.0));
+    x.act(Some(action(799))).unwrap();
+    x.set_speed_ref(None);
     let snap = x.clone();
     for k in 800..1_600 {
         x.step(Some(action(k))).unwrap();
