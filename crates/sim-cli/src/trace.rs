@@ -111,8 +111,13 @@ impl StreamDigest {
 }
 
 impl Clone for StreamDigest {
+    /// An inline hasher clones inline (no thread, the pending bytes copied); a worker's clone
+    /// starts its own worker from the state after every byte so far.
     fn clone(&self) -> Self {
-        Self::new(self.state())
+        match &self.mode {
+            Mode::Inline(h) => Self { pending: self.pending.clone(), mode: Mode::Inline(h.clone()) },
+            Mode::Worker { .. } => Self::new(self.state()),
+        }
     }
 }
 
@@ -293,12 +298,14 @@ macro_rules! trace_row {
 /// full-resolution rows.
 #[derive(Clone)]
 pub struct Trace {
-    signals: Vec<Signal>,
+    signals: std::sync::Arc<[Signal]>,
     columns: Vec<Vec<f64>>,
     log_time_ns: Vec<u64>,
     decimation: u64,
     rows_seen: u64,
     hasher: StreamDigest,
+    /// Recording switched off ([`Trace::disabled`]).
+    off: bool,
 }
 
 impl Trace {
@@ -311,12 +318,33 @@ impl Trace {
         }
         Self {
             columns: vec![Vec::new(); signals.len()],
-            signals,
+            signals: signals.into(),
             log_time_ns: Vec::new(),
             decimation: decimation.max(1),
             rows_seen: 0,
             hasher: StreamDigest::new(hasher),
+            off: false,
         }
+    }
+
+    /// A trace that records nothing: [`Self::record`] returns at once, no row is kept or hashed,
+    /// [`Self::columns`] is empty and [`Self::digest`] is the empty string (no hashing thread is
+    /// started; a clone is cheap).
+    pub fn disabled(signals: Vec<Signal>) -> Self {
+        Self {
+            columns: Vec::new(),
+            signals: signals.into(),
+            log_time_ns: Vec::new(),
+            decimation: 1,
+            rows_seen: 0,
+            hasher: StreamDigest { pending: Vec::new(), mode: Mode::Inline(Sha256::new()) },
+            off: true,
+        }
+    }
+
+    /// True unless built by [`Self::disabled`].
+    pub fn is_recording(&self) -> bool {
+        !self.off
     }
 
     /// Records one full-resolution row at `t_ns` (integer nanoseconds). Every row enters the digest
@@ -324,6 +352,9 @@ impl Trace {
     #[inline]
     pub fn record(&mut self, t_ns: u64, row: &[f64]) {
         debug_assert_eq!(row.len(), self.signals.len());
+        if self.off {
+            return;
+        }
         let mut buf = [0u8; 8 * 32];
         for chunk in row.chunks(32) {
             for (b, v) in buf.chunks_exact_mut(8).zip(chunk) {
@@ -345,6 +376,9 @@ impl Trace {
 
     /// sha256 (hex) of the full-resolution trace so far.
     pub fn digest(&self) -> String {
+        if self.off {
+            return String::new();
+        }
         let out = self.hasher.state().finalize();
         out.iter().map(|b| format!("{b:02x}")).collect()
     }
@@ -353,13 +387,14 @@ impl Trace {
     pub fn signals(&self) -> &[Signal] {
         &self.signals
     }
-    /// Kept columns, in signal order.
+    /// Kept columns, in signal order (none if [`Self::disabled`]).
     pub fn columns(&self) -> &[Vec<f64>] {
         &self.columns
     }
     /// Column by name.
     pub fn column(&self, name: &str) -> Option<&[f64]> {
-        self.signals.iter().position(|s| s.name == name).map(|i| self.columns[i].as_slice())
+        let i = self.signals.iter().position(|s| s.name == name)?;
+        Some(self.columns.get(i).map_or(&[][..], |c| c.as_slice()))
     }
     /// log_time of each kept row [ns].
     pub fn log_time_ns(&self) -> &[u64] {
