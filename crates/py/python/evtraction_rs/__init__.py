@@ -37,6 +37,11 @@ DTNC training: ``X, y = dtnc_dataset()`` (the engine's data set), ``w, report = 
 (the engine's Levenberg–Marquardt) or ``w = load_dtnc_weights([(W1, b1), (W2, b2), (W3, b3)])``
 (weights trained elsewhere, PyTorch layout); then ``run("test1", dtnc_weights=w)``.
 
+Your own controller in the loop: ``snapshot()``/``restore()`` on ``Simulation`` and
+``VehicleSimulation`` (exact; both also pickle), and gymnasium environments in
+``evtraction_rs.envs`` (``import evtraction_rs.envs`` registers ``evtraction/IPMSM-DTC-v0``,
+``evtraction/IPMSM-Duty-v0``, ``evtraction/EV-SharedInverter-v0``; docs/GYM.md).
+
 Figures of the paper: ``python -m evtraction_rs.figures test1 --out DIR [--format pdf]``, or
 ``evtraction_rs.figures.plot_test1(r.trace, DIR)`` (returns the matplotlib Figures).
 """
@@ -50,6 +55,7 @@ from ._native import (
     OutputError,
     Result,
     Simulation,
+    Snapshot,
     UnknownScenarioError,
     VehicleSimulation,
     __version__,
@@ -70,6 +76,7 @@ __all__ = [
     "OutputError",
     "Result",
     "Simulation",
+    "Snapshot",
     "UnknownScenarioError",
     "VehicleSimulation",
     "__version__",
