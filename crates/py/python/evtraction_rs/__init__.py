@@ -43,6 +43,11 @@ pandas DataFrame with the columns of ``sim-cli sweep``'s sweep.csv, on the Rust 
 it resumable. ``python -m evtraction_rs.distributed SWEEP.toml --local 2 --out DIR`` runs a sweep
 file on a cluster (docs/MONTE_CARLO.md).
 
+Your own controller in the loop: ``snapshot()``/``restore()`` on ``Simulation`` and
+``VehicleSimulation`` (exact; both also pickle), and gymnasium environments in
+``evtraction_rs.envs`` (``import evtraction_rs.envs`` registers ``evtraction/IPMSM-DTC-v0``,
+``evtraction/IPMSM-Duty-v0``, ``evtraction/EV-SharedInverter-v0``; docs/GYM.md).
+
 Figures of the paper: ``python -m evtraction_rs.figures test1 --out DIR [--format pdf]``, or
 ``evtraction_rs.figures.plot_test1(r.trace, DIR)`` (returns the matplotlib Figures).
 """
@@ -56,6 +61,7 @@ from ._native import (
     OutputError,
     Result,
     Simulation,
+    Snapshot,
     UnknownScenarioError,
     VehicleSimulation,
     __version__,
@@ -77,6 +83,7 @@ __all__ = [
     "OutputError",
     "Result",
     "Simulation",
+    "Snapshot",
     "UnknownScenarioError",
     "VehicleSimulation",
     "__version__",
