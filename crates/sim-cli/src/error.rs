@@ -59,6 +59,28 @@ pub enum EngineError {
         /// What went wrong.
         message: String,
     },
+    /// The run is larger than a limit of [`crate::limits::Limits`] allows (refused before it starts).
+    Limit {
+        /// What is over the limit: `"steps"`, `"trace memory"`, `"cases"`.
+        what: &'static str,
+        /// The figure, the limit and how to raise it.
+        message: String,
+    },
+    /// Cases of a sweep failed (the results were written; `--keep-going` makes this a success).
+    SweepFailed {
+        /// Failed cases.
+        failed: usize,
+        /// Every case.
+        total: usize,
+        /// The first failure: case index and its error.
+        first: String,
+    },
+    /// SIGINT or SIGTERM arrived while the outputs were being written: the run's files were
+    /// removed, no `metrics.json` was written.
+    Interrupted {
+        /// The output directory.
+        path: PathBuf,
+    },
     /// The processor-in-the-loop target failed: the emulator could not start, the image did not
     /// boot, a frame was malformed or a read timed out.
     Pil {
@@ -90,6 +112,16 @@ impl fmt::Display for EngineError {
             }
             Self::Mcap { path, message } => write!(f, "cannot write MCAP {}: {message}", path.display()),
             Self::Training { message } => write!(f, "training failed: {message}"),
+            Self::Limit { what, message } => write!(f, "run refused (limit on {what}): {message}"),
+            Self::SweepFailed { failed, total, first } => {
+                write!(
+                    f,
+                    "{failed} of {total} sweep cases failed (first: {first}); --keep-going accepts this"
+                )
+            }
+            Self::Interrupted { path } => {
+                write!(f, "interrupted while writing {}: no metrics.json was written", path.display())
+            }
             Self::Pil { stage, message } => {
                 write!(f, "processor-in-the-loop target failed {stage}: {message}")
             }

@@ -6,10 +6,12 @@
 //! this library: they hold no physics.
 #![warn(missing_docs)]
 
+pub mod atomic;
 pub mod compare;
 pub mod config;
 pub mod dataset;
 pub mod error;
+pub mod limits;
 pub mod metrics;
 pub mod models;
 pub mod noise;

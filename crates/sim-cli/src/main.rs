@@ -1,8 +1,10 @@
 //! `sim-cli`: command-line shell over the evtraction engine (no physics here).
 
 use clap::{Parser, Subcommand};
+use evtraction::atomic;
 use evtraction::config::{self, ControllerKind, DtncModel, SpeedSource, Test1Config};
-use evtraction::error::{IoContext, read_text};
+use evtraction::error::read_text;
+use evtraction::limits::{self, Limits};
 use evtraction::scenario::{self, Scenario};
 use evtraction::{EngineError, compare, dataset, open_loop, output, robustness, sweep, training};
 use std::path::{Path, PathBuf};
@@ -32,6 +34,32 @@ struct Common {
     /// Print the full effective config as TOML and exit without running.
     #[arg(long)]
     print_config: bool,
+    #[command(flatten)]
+    limits: LimitArgs,
+}
+
+/// Caps on the size of a run (also `[limits]` in the config; a flag wins over the config).
+#[derive(clap::Args, Clone, Copy, Default)]
+struct LimitArgs {
+    /// Refuse a run of more than N simulation steps (control steps; open-loop: RK4 steps)
+    /// [default 50000000].
+    #[arg(long, value_name = "N")]
+    max_steps: Option<u64>,
+    /// Refuse a run whose kept trace needs more than N MiB of memory [default 4096].
+    #[arg(long, value_name = "N")]
+    max_trace_mb: Option<u64>,
+}
+
+impl LimitArgs {
+    fn over(&self, mut l: Limits) -> Limits {
+        if let Some(n) = self.max_steps {
+            l.max_steps = n;
+        }
+        if let Some(n) = self.max_trace_mb {
+            l.max_trace_mb = n;
+        }
+        l
+    }
 }
 
 #[derive(Subcommand)]
@@ -90,12 +118,21 @@ enum Cmd {
         /// The sweep file.
         #[arg(long, value_name = "SWEEP.toml")]
         config: PathBuf,
-        /// Worker threads (0 = all cores).
+        /// Worker threads (0 = all cores; at most 4 × the cores, more is capped with a warning).
         #[arg(long, default_value_t = 0)]
         threads: usize,
         /// Output directory.
         #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
+        /// Write the results and exit 0 even when a case fails (its row carries the error);
+        /// without it a failed case makes the sweep exit 1 (the results are still written).
+        #[arg(long)]
+        keep_going: bool,
+        /// Refuse a sweep of more than N cases [default 10000; also `[limits] max_cases`].
+        #[arg(long, value_name = "N")]
+        max_cases: Option<u64>,
+        #[command(flatten)]
+        limits: LimitArgs,
     },
     /// Trains the DTNC network (spec §7): generates the data set from conventional-DTC runs
     /// (Classic zero vectors, sensored), balances it per (sector, c_ψ, c_T) cell, trains the MLP by
@@ -146,6 +183,8 @@ enum Cmd {
         /// Output directory (default out/open-loop).
         #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
+        #[command(flatten)]
+        limits: LimitArgs,
     },
 }
 
@@ -191,12 +230,17 @@ enum SpeedSourceArg {
 
 type Result<T = ()> = std::result::Result<T, EngineError>;
 
-/// The config text of `--config` (empty when not given) and the overrides: `extra` from the
-/// subcommand's own flags, then every `--set`.
-fn config_source(
-    common: &Common,
-    extra: Vec<(String, toml::Value)>,
-) -> Result<(String, Vec<(String, toml::Value)>)> {
+/// A scenario's config as the CLI gives it.
+struct Source {
+    /// The config text of `--config` without its `[limits]` (empty when not given).
+    text: String,
+    /// `extra` from the subcommand's own flags, then every `--set` but `limits.*`.
+    ov: Vec<(String, toml::Value)>,
+    /// `[limits]` and `--set limits.*` over the defaults, then the limit flags.
+    limits: Limits,
+}
+
+fn config_source(common: &Common, extra: Vec<(String, toml::Value)>) -> Result<Source> {
     let text = match &common.config {
         Some(p) => read_text(p, "read config")?,
         None => String::new(),
@@ -205,7 +249,8 @@ fn config_source(
     for s in &common.set {
         ov.push(config::parse_override(s)?);
     }
-    Ok((text, ov))
+    let (text, ov, limits) = limits::split(&text, &ov, Limits::default())?;
+    Ok(Source { text, ov, limits: common.limits.over(limits) })
 }
 
 fn override_of<T: serde::Serialize>(key: &str, v: T) -> (String, toml::Value) {
@@ -220,14 +265,15 @@ fn controller_kind(c: ControllerArg) -> ControllerKind {
     }
 }
 
-fn test1_config(common: &Common) -> Result<Test1Config> {
-    let (text, ov) = config_source(common, Vec::new())?;
-    config::load_test1(&text, &ov)
+fn test1_config(common: &Common) -> Result<(Test1Config, Limits)> {
+    let src = config_source(common, Vec::new())?;
+    Ok((config::load_test1(&src.text, &src.ov)?, src.limits))
 }
 
-/// Creates `dir` (and its parents).
+/// Creates `dir` (and its parents) and checks a file can be written in it: done before any
+/// simulation, so a bad `--out` costs nothing.
 fn out_dir(dir: &Path) -> Result {
-    std::fs::create_dir_all(dir).at(dir, "create output directory")
+    atomic::check_dir(dir)
 }
 
 /// A registry scenario from the CLI: `--print-config`, or run, write the outputs into `--out`
@@ -238,13 +284,16 @@ fn run_scenario(
     extra: Vec<(String, toml::Value)>,
     weights: Option<&Path>,
 ) -> Result {
-    let (text, ov) = config_source(common, extra)?;
+    let Source { text, ov, limits } = config_source(common, extra)?;
     if common.print_config {
         print!("{}", sc.effective_config(&text, &ov)?);
         return Ok(());
     }
     let weights = weights.map(|p| read_text(p, "read weights document")).transpose()?;
+    sc.effective_config(&text, &ov)?;
+    limits::check(sc.name, &text, &ov, &limits)?;
     let out = common.out.clone().unwrap_or_else(|| Path::new("out").join(sc.name));
+    out_dir(&out)?;
     let wall = std::time::Instant::now();
     let run = sc.run(&text, &ov, weights.as_deref())?;
     let secs = wall.elapsed().as_secs_f64();
@@ -287,8 +336,10 @@ fn cmd_test1_pil(common: &Common, extra: Vec<(String, toml::Value)>, has_model: 
             "the PIL firmware embeds models/dtnc-raw.json",
         ));
     }
-    let (text, ov) = config_source(common, extra)?;
+    let Source { text, ov, limits } = config_source(common, extra)?;
+    limits::check("test1", &text, &ov, &limits)?;
     let out = common.out.clone().unwrap_or_else(|| Path::new("out").join("test1-pil"));
+    out_dir(&out)?;
     let wall = std::time::Instant::now();
     let (run, stats) = evtraction::pil::run_test1(&text, &ov, &evtraction::pil::PilOptions::default())?;
     let secs = wall.elapsed().as_secs_f64();
@@ -312,15 +363,17 @@ fn cmd_test2(variant: Option<Test2VariantArg>, common: Common) -> Result {
 }
 
 fn cmd_robustness(controller: ControllerArg, common: Common) -> Result {
-    let (text, mut ov) = config_source(&common, Vec::new())?;
+    let Source { text, mut ov, limits } = config_source(&common, Vec::new())?;
     ov.insert(0, override_of("control.controller", controller_kind(controller)));
     let cfg: Test1Config = config::load_test1(&text, &ov)?;
+    cfg.validate()?;
     if common.print_config {
-        cfg.validate()?;
         print!("{}", config::to_toml(&cfg));
         return Ok(());
     }
+    limits::Estimate::test1(&cfg).check(&limits)?;
     let out = common.out.unwrap_or_else(|| PathBuf::from("out/robustness"));
+    out_dir(&out)?;
     let results = robustness::run(&cfg, |i, n, r| {
         let held = if r.held { "held" } else { "LOST" };
         eprintln!(
@@ -328,33 +381,67 @@ fn cmd_robustness(controller: ControllerArg, common: Common) -> Result {
             r.speed_source, r.flux_estimator, r.perturbation.label
         );
     })?;
-    out_dir(&out)?;
-    output::write_json(&out.join("robustness.json"), &results)?;
     let md_path = out.join("robustness.md");
-    std::fs::write(&md_path, robustness::markdown(&results)).at(&md_path, "write")?;
+    output::write_files(
+        &out,
+        "robustness",
+        None,
+        &[
+            ("robustness.json", &output::json_text(&results)),
+            ("robustness.md", &robustness::markdown(&results)),
+        ],
+    )?;
     let held = results.iter().filter(|r| r.held).count();
     println!("robustness: {held}/{} cases held; table in {}", results.len(), md_path.display());
     Ok(())
 }
 
 fn cmd_compare(common: Common) -> Result {
-    let cfg = test1_config(&common)?;
+    let (cfg, limits) = test1_config(&common)?;
     cfg.validate()?;
+    limits::Estimate::test1(&cfg).check(&limits)?;
     let out = common.out.unwrap_or_else(|| PathBuf::from("out/compare"));
-    let rows = compare::run(&cfg)?;
     out_dir(&out)?;
-    output::write_json(&out.join("compare.json"), &rows)?;
+    let rows = compare::run(&cfg)?;
     let md = compare::markdown(&rows);
-    let md_path = out.join("compare.md");
-    std::fs::write(&md_path, &md).at(&md_path, "write")?;
+    output::write_files(
+        &out,
+        "compare-dtc",
+        None,
+        &[("compare.json", &output::json_text(&rows)), ("compare.md", &md)],
+    )?;
     print!("{md}");
     Ok(())
 }
 
-fn cmd_sweep(path: &Path, threads: usize, out: Option<PathBuf>) -> Result {
-    let spec = sweep::SweepSpec::from_toml(&read_text(path, "read sweep file")?)?;
-    eprintln!("sweep: {} cases of {}", spec.cases().len(), spec.scenario);
+struct SweepArgs {
+    config: PathBuf,
+    threads: usize,
+    out: Option<PathBuf>,
+    keep_going: bool,
+    max_cases: Option<u64>,
+    limits: LimitArgs,
+}
+
+fn cmd_sweep(a: SweepArgs) -> Result {
+    let mut spec = sweep::SweepSpec::from_toml(&read_text(&a.config, "read sweep file")?)?;
+    spec.limits = a.limits.over(spec.limits);
+    if let Some(n) = a.max_cases {
+        spec.limits.max_cases = n;
+    }
+    let cases = spec.validate()?;
+    let out = a.out.unwrap_or_else(|| PathBuf::from("out/sweep"));
+    out_dir(&out)?;
+    let (threads, warning) = limits::threads(a.threads);
+    if let Some(w) = warning {
+        eprintln!("warning: {w}");
+    }
+    eprintln!("sweep: {} cases of {} on {threads} threads", cases, spec.scenario);
+    let tty = std::io::IsTerminal::is_terminal(&std::io::stderr());
     let rows = sweep::run(&spec, threads, &|done, total| {
+        if !tty {
+            return;
+        }
         let w = 40;
         let filled = done * w / total.max(1);
         eprint!("\r[{}{}] {done}/{total}", "#".repeat(filled), " ".repeat(w - filled));
@@ -362,14 +449,23 @@ fn cmd_sweep(path: &Path, threads: usize, out: Option<PathBuf>) -> Result {
             eprintln!();
         }
     })?;
-    let out = out.unwrap_or_else(|| PathBuf::from("out/sweep"));
-    out_dir(&out)?;
-    output::write_json(&out.join("sweep.json"), &rows)?;
     let csv_path = out.join("sweep.csv");
-    std::fs::write(&csv_path, sweep::to_csv(&rows)).at(&csv_path, "write")?;
-    let failed = rows.iter().filter(|r| r.error.is_some()).count();
-    println!("sweep: {} cases, {failed} failed; {}", rows.len(), csv_path.display());
-    Ok(())
+    output::write_files(
+        &out,
+        "sweep",
+        None,
+        &[("sweep.json", &output::json_text(&rows)), ("sweep.csv", &sweep::to_csv(&rows))],
+    )?;
+    let failed: Vec<_> = rows.iter().filter(|r| r.error.is_some()).collect();
+    println!("sweep: {} cases, {} failed; {}", rows.len(), failed.len(), csv_path.display());
+    match failed.first() {
+        Some(r) if !a.keep_going => Err(EngineError::SweepFailed {
+            failed: failed.len(),
+            total: rows.len(),
+            first: format!("case {}: {}", r.case, r.error.as_deref().unwrap_or_default()),
+        }),
+        _ => Ok(()),
+    }
 }
 
 struct TrainArgs {
@@ -382,14 +478,23 @@ struct TrainArgs {
 }
 
 fn cmd_train_dtnc(a: TrainArgs) -> Result {
-    let common = Common { config: a.config, set: vec![], out: None, print_config: false };
-    let base = test1_config(&common)?;
+    let common = Common {
+        config: a.config,
+        set: vec![],
+        out: None,
+        print_config: false,
+        limits: LimitArgs::default(),
+    };
+    let (base, _) = test1_config(&common)?;
     base.validate()?;
     let (enc, name) = match a.encoding {
         EncodingArg::Raw => (DtncModel::Raw, "raw"),
         EncodingArg::Sincos => (DtncModel::SinCos, "sincos"),
     };
     let out = a.out.unwrap_or_else(|| PathBuf::from(format!("out/models/dtnc-{name}.json")));
+    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        out_dir(dir)?;
+    }
     let spec = dataset::DatasetSpec { max_per_cell: a.max_per_cell, ..Default::default() };
     let mut settings = training::default_settings(&base);
     settings.epochs = a.epochs;
@@ -407,10 +512,7 @@ fn cmd_train_dtnc(a: TrainArgs) -> Result {
         let val = e.val_mse.unwrap_or(f64::NAN);
         eprintln!("epoch {:>4}  mse {:.6e}  val {val:.6e}  mu {:.1e}{rejected}", e.epoch, e.train_mse, e.mu);
     })?;
-    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
-        out_dir(dir)?;
-    }
-    std::fs::write(&out, &t.json).at(&out, "write")?;
+    output::write_file(&out, |w| w.write_all(t.json.as_bytes()))?;
     let rep_path = out.with_extension("report.json");
     output::write_json(&rep_path, &t.report)?;
     let r = &t.report;
@@ -426,12 +528,15 @@ fn cmd_train_dtnc(a: TrainArgs) -> Result {
     Ok(())
 }
 
-fn cmd_open_loop(cfg: open_loop::OpenLoopConfig, out: Option<PathBuf>) -> Result {
-    let rows = open_loop::run(&cfg)?;
+fn cmd_open_loop(cfg: open_loop::OpenLoopConfig, out: Option<PathBuf>, limits: Limits) -> Result {
+    cfg.validate()?;
+    limits::Estimate::open_loop(&cfg).check(&limits)?;
     let out = out.unwrap_or_else(|| PathBuf::from("out/open-loop"));
     out_dir(&out)?;
+    let rows = open_loop::run(&cfg)?;
     let path = out.join("open_loop.csv");
-    output::write_rows_csv(&path, "t_s,id_a,iq_a,torque_nm", &rows)?;
+    let csv = output::rows_csv_text("t_s,id_a,iq_a,torque_nm", &rows);
+    output::write_files(&out, "open-loop", None, &[("open_loop.csv", &csv)])?;
     println!("open-loop: {} rows written to {}", rows.len(), path.display());
     Ok(())
 }
@@ -444,11 +549,13 @@ fn run(cli: Cli) -> Result {
         Cmd::Test2 { variant, common } => cmd_test2(variant, common),
         Cmd::Robustness { controller, common } => cmd_robustness(controller, common),
         Cmd::CompareDtc { common } => cmd_compare(common),
-        Cmd::Sweep { config, threads, out } => cmd_sweep(&config, threads, out),
+        Cmd::Sweep { config, threads, out, keep_going, max_cases, limits } => {
+            cmd_sweep(SweepArgs { config, threads, out, keep_going, max_cases, limits })
+        }
         Cmd::TrainDtnc { encoding, out, epochs, seed, max_per_cell, config } => {
             cmd_train_dtnc(TrainArgs { encoding, out, epochs, seed, max_per_cell, config })
         }
-        Cmd::OpenLoop { speed_mech, vd, vq, t_end, dt, motor, out } => {
+        Cmd::OpenLoop { speed_mech, vd, vq, t_end, dt, motor, out, limits } => {
             let motor = pmsm::MotorParams::preset(&motor)
                 .ok_or_else(|| evtraction::error::config_err("motor", format!("unknown preset `{motor}`")))?;
             let cfg = open_loop::OpenLoopConfig {
@@ -460,14 +567,20 @@ fn run(cli: Cli) -> Result {
                 dt_s: dt,
                 ..Default::default()
             };
-            cmd_open_loop(cfg, out)
+            cmd_open_loop(cfg, out, limits.over(Limits::default()))
         }
     }
 }
 
 fn main() -> ExitCode {
-    match run(Cli::parse()) {
+    let cli = Cli::parse();
+    atomic::signals::install();
+    match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
+        Err(e @ EngineError::Interrupted { .. }) => {
+            eprintln!("error: {e}");
+            ExitCode::from(130)
+        }
         Err(e) => {
             eprintln!("error: {e}");
             ExitCode::FAILURE

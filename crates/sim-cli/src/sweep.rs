@@ -3,6 +3,7 @@
 //! depend on the thread count; rows come back in grid order.
 
 use crate::error::{EngineError, Result, config_err};
+use crate::limits::{self, Limits};
 use crate::scenario;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -18,6 +19,8 @@ pub struct SweepSpec {
     pub base: String,
     /// Grid axes in key order (sorted, so the case order is deterministic).
     pub grid: BTreeMap<String, Vec<toml::Value>>,
+    /// Caps on the sweep and on each case (the sweep file's `[limits]`).
+    pub limits: Limits,
 }
 
 impl SweepSpec {
@@ -29,6 +32,8 @@ impl SweepSpec {
     /// [grid]
     /// "control.torque_band_nm" = [0.25, 0.5]
     /// "control.controller" = ["dtc", "dtnc"]
+    /// [limits]
+    /// max_cases = 100
     /// ```
     pub fn from_toml(text: &str) -> Result<Self> {
         let mut t: toml::Table =
@@ -60,10 +65,42 @@ impl SweepSpec {
             None => {}
             Some(_) => return Err(config_err("grid", "must be a table")),
         }
+        let limits = match t.remove("limits") {
+            Some(toml::Value::Table(l)) => limits::over(Limits::default(), l)?,
+            None => Limits::default(),
+            Some(_) => return Err(config_err("limits", "must be a table")),
+        };
         if let Some(k) = t.keys().next() {
-            return Err(config_err(k, "unknown sweep key (scenario, base, grid)"));
+            return Err(config_err(k, "unknown sweep key (scenario, base, grid, limits)"));
         }
-        Ok(Self { scenario, base, grid })
+        Ok(Self { scenario, base, grid, limits })
+    }
+
+    /// The number of cases (the product of the axis lengths), without expanding them.
+    pub fn case_count(&self) -> u128 {
+        self.grid.values().fold(1u128, |n, v| n.saturating_mul(v.len() as u128))
+    }
+
+    /// Validates the whole sweep before any case runs and returns the case count: at most
+    /// [`Limits::max_cases`] cases; the base config valid; every case's config valid (an unknown
+    /// key, a wrong type, an invalid value or combination refused with the grid key and value
+    /// named) and within [`Limits::max_steps`]/[`Limits::max_trace_mb`]. Shells that expand a
+    /// sweep themselves call this first.
+    pub fn validate(&self) -> Result<usize> {
+        limits::check_cases(self.case_count(), &self.limits)?;
+        scenario::effective_config(&self.scenario, &self.base, &[])
+            .map_err(|e| config_err("base", e.to_string()))?;
+        let cases = self.cases();
+        for (i, ov) in cases.iter().enumerate() {
+            let named = |e: EngineError| {
+                let vals: Vec<String> = ov.iter().map(|(k, v)| format!("{k} = {v}")).collect();
+                let field = e.field().map(str::to_string).unwrap_or_else(|| "grid".to_string());
+                config_err(&format!("grid.{field}"), format!("case {i} ({}): {e}", vals.join(", ")))
+            };
+            scenario::effective_config(&self.scenario, &self.base, ov).map_err(named)?;
+            limits::check(&self.scenario, &self.base, ov, &self.limits).map_err(named)?;
+        }
+        Ok(cases.len())
     }
 
     /// The cases: every combination of the grid values (last key fastest).
@@ -105,8 +142,8 @@ pub fn run(
     threads: usize,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Vec<SweepRow>> {
-    // Validate the base config once, so a typo is one clear error, not one per case.
-    scenario::effective_config(&spec.scenario, &spec.base, &[])?;
+    // Validate the whole grid first, so a typo is one clear error before any case runs.
+    spec.validate()?;
     let cases = spec.cases();
     let n = cases.len();
     let done = AtomicUsize::new(0);
@@ -173,6 +210,15 @@ fn flatten(prefix: &str, v: &serde_json::Value, out: &mut BTreeMap<String, Strin
     }
 }
 
+/// A CSV cell of an override value: a string as itself (quoted once by the CSV escaping when
+/// needed, never as JSON text), anything else as its JSON text.
+fn cell(v: &serde_json::Value) -> String {
+    match v {
+        serde_json::Value::String(s) => s.clone(),
+        other => other.to_string(),
+    }
+}
+
 /// The result table as CSV: case, overrides, digest, error, then every metric leaf.
 pub fn to_csv(rows: &[SweepRow]) -> String {
     let flat: Vec<BTreeMap<String, String>> = rows
@@ -192,7 +238,7 @@ pub fn to_csv(rows: &[SweepRow]) -> String {
     let ov_keys: Vec<String> =
         rows.first().map(|r| r.overrides.keys().cloned().collect()).unwrap_or_default();
     let esc = |s: &str| {
-        if s.contains(',') || s.contains('"') {
+        if s.contains([',', '"', '\n', '\r']) {
             format!("\"{}\"", s.replace('"', "\"\""))
         } else {
             s.to_string()
@@ -207,9 +253,7 @@ pub fn to_csv(rows: &[SweepRow]) -> String {
     s.push('\n');
     for (r, m) in rows.iter().zip(&flat) {
         let mut line = vec![r.case.to_string()];
-        line.extend(
-            ov_keys.iter().map(|k| esc(&r.overrides.get(k).map(|v| v.to_string()).unwrap_or_default())),
-        );
+        line.extend(ov_keys.iter().map(|k| esc(&r.overrides.get(k).map(cell).unwrap_or_default())));
         line.push(r.trace_sha256.clone().unwrap_or_default());
         line.push(esc(r.error.as_deref().unwrap_or("")));
         line.extend(cols.iter().map(|c| esc(m.get(c).map(String::as_str).unwrap_or(""))));
