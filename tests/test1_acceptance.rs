@@ -44,7 +44,8 @@ fn test1_encoder_dtc_meets_acceptance() {
     }
     // Ramp corner plus filter: ≈ 1 % overshoot; dip for a 5 N·m step ≈ 1.2–1.5 rad/s (spec §6.2).
     assert!(m.speed.overshoot_pct < 2.0, "{}", m.speed.overshoot_pct);
-    assert!((0.8..2.0).contains(&m.speed.load_step_dip_rad_s), "{}", m.speed.load_step_dip_rad_s);
+    let dip = m.speed.load_step_dip_rad_s.expect("the run passes the load step");
+    assert!((0.8..2.0).contains(&dip), "{dip}");
     // Switching frequency in the range the spec's sanity run found (5.5–6.3 kHz).
     assert!((4000.0..8000.0).contains(&m.windows.pre.switching_frequency_hz));
     assert_eq!(trace.rows_seen(), 50_000);

@@ -79,13 +79,13 @@ fn test2_paper_force_and_energy_balances() {
 fn test2_paper_speed_turns_and_shared_inverters() {
     let (m, _) = paper();
     // Speed tracks 2.0 m/s in the straight window (5–6 s).
-    assert!((m.straight.speed_mean_mps - 2.0).abs() < 0.02, "{:?}", m.straight);
+    assert!((m.straight.unwrap().speed_mean_mps - 2.0).abs() < 0.02, "{:?}", m.straight.unwrap());
     // §6.5 #4: with identical left/right inputs the run is mirror-symmetric before the first steer.
-    assert!(m.straight.vy_abs_max_mps < 1e-12 && m.straight.yaw_rate_abs_max_radps < 1e-12);
-    let [right, left] = &m.turns;
+    assert!(m.straight.unwrap().vy_abs_max_mps < 1e-12 && m.straight.unwrap().yaw_rate_abs_max_radps < 1e-12);
+    let [right, left] = &m.turns.clone().map(Option::unwrap);
     assert_eq!((right.direction, left.direction), ("right", "left"));
     assert!(right.yaw_rate_mean_radps < 0.0 && left.yaw_rate_mean_radps > 0.0);
-    for t in &m.turns {
+    for t in &m.turns.clone().map(Option::unwrap) {
         // Outer wheels faster (§6.5 #5, ratio 1.0301 within 0.5 %) and more loaded (#7, ≈ 20.5 N).
         assert!(t.outer_inner_speed_ratio > 1.0, "{t:?}");
         assert!((t.outer_inner_speed_ratio / 1.0301 - 1.0).abs() < 5e-3, "{t:?}");
@@ -205,7 +205,7 @@ fn test2_launch_and_load_transfer_match_the_coupled_drive() {
         let l = &m.launch;
         near(&format!("{name} a_x"), l.ax_mean_mps2, sv::COUPLED_LAUNCH_AX_MPS2, 0.004);
         near(&format!("{name} v_x(2 s)"), l.vx_at_2s_mps, sv::COUPLED_VX_AT_2S_MPS, 0.01);
-        near(&format!("{name} t_99"), l.t_99pct_s, sv::COUPLED_T99_S, 0.1);
+        near(&format!("{name} t_99"), l.t_99pct_s.expect("reaches 0.99 v*"), sv::COUPLED_T99_S, 0.1);
         for side in 0..2 {
             let (f, r) = (l.torque_mean_nm[2 * side], l.torque_mean_nm[2 * side + 1]);
             assert!(f > 65.0 && r > 65.0 && (f - r).abs() < 0.1, "{name} launch torques {f} {r}");
@@ -224,7 +224,7 @@ fn test2_launch_and_load_transfer_match_the_coupled_drive() {
 #[test]
 fn test2_straight_split_matches_the_coupled_drive() {
     for (name, (m, _), tol) in [("encoder", paper_encoder(), 0.1), ("sensorless", paper(), 0.2)] {
-        let t = m.straight.torque_mean_nm;
+        let t = m.straight.unwrap().torque_mean_nm;
         let (tf, tr) = sv::COUPLED_STRAIGHT_TORQUE_2MPS_NM;
         for side in 0..2 {
             near(&format!("{name} front"), t[2 * side], tf, tol);
@@ -232,7 +232,7 @@ fn test2_straight_split_matches_the_coupled_drive() {
             near(&format!("{name} side total"), t[2 * side] + t[2 * side + 1], 22.77, 0.5);
         }
     }
-    let t = hs_encoder().0.straight.torque_mean_nm;
+    let t = hs_encoder().0.straight.unwrap().torque_mean_nm;
     let (tf, tr) = sv::COUPLED_STRAIGHT_TORQUE_HS_NM;
     for side in 0..2 {
         near("2-HS front", t[2 * side], tf, 0.3);
@@ -246,7 +246,7 @@ fn test2_straight_split_matches_the_coupled_drive() {
 #[test]
 fn test2_turn_holds_share_the_side_torque() {
     let (m, _) = paper_encoder();
-    for t in &m.turns {
+    for t in &m.turns.clone().map(Option::unwrap) {
         for side in 0..2 {
             let (f, r) = (2 * side, 2 * side + 1);
             assert!((t.torque_mean_nm[f] - t.torque_mean_nm[r]).abs() < 0.3, "{t:?}");
@@ -272,7 +272,7 @@ fn test2_master_selection_is_calm() {
             assert!(s.master_switches <= 10, "{variant} sensorless {}: {}", s.side, s.master_switches);
         }
         for i in 0..4 {
-            let (e, s) = (enc.straight.torque_mean_nm[i], mras.straight.torque_mean_nm[i]);
+            let (e, s) = (enc.straight.unwrap().torque_mean_nm[i], mras.straight.unwrap().torque_mean_nm[i]);
             near(&format!("{variant} sensorless M{} against the encoder", i + 1), s, e, 0.2);
         }
     }
@@ -284,10 +284,10 @@ fn test2_master_selection_is_calm() {
 #[test]
 fn test2_hs_speed_loop_has_no_limit_cycle() {
     let (m, _) = hs_encoder();
-    for sd in m.straight.torque_ref_std_nm {
+    for sd in m.straight.unwrap().torque_ref_std_nm {
         assert!(sd <= 1.0, "σ(T*) = {sd} N·m: {:?}", m.straight);
     }
-    assert!((m.straight.speed_mean_mps - 20.0).abs() < 0.02, "{:?}", m.straight);
+    assert!((m.straight.unwrap().speed_mean_mps - 20.0).abs() < 0.02, "{:?}", m.straight.unwrap());
 }
 
 /// Vehicle §6.5 #15: no swing-mode growth in any of the four runs — the slave speed difference
@@ -335,7 +335,7 @@ fn test2_straight_split_relaxes_toward_the_locked_split() {
     let w: Vec<&Vec<f64>> = rows.iter().filter(|r| (195.0..=200.0).contains(&r[0])).collect();
     let mean = |c: usize| w.iter().map(|r| r[c]).sum::<f64>() / w.len() as f64;
     let (ref_f, ref_r) = (mean(6), mean(7));
-    let t = m.straight.torque_mean_nm;
+    let t = m.straight.unwrap().torque_mean_nm;
     for side in 0..2 {
         let (f, r) = (t[2 * side], t[2 * side + 1]);
         near("front at 195–200 s", f, ref_f, 0.3);

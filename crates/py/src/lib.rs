@@ -70,12 +70,29 @@ pub(crate) fn split_weights<'py>(
     let w = match o.get_item("dtnc_weights")? {
         Some(v) => {
             o.del_item("dtnc_weights")?;
-            if v.is_none() { None } else { Some(v.extract::<String>()?) }
+            if v.is_none() { None } else { Some(weights_text(py, &v)?) }
         }
         None => None,
     };
-    let _ = py;
     Ok((w, Some(o)))
+}
+
+/// `dtnc_weights=`: the weights document as JSON text (a `str` starting with `{`), or a path to
+/// it (any other `str`, or an `os.PathLike`), read with the path named on failure
+/// ("cannot read weights document FILE: not found", an `OutputError`).
+fn weights_text(py: Python<'_>, v: &Bound<'_, PyAny>) -> PyResult<String> {
+    let path: std::path::PathBuf = match v.extract::<String>() {
+        Ok(s) if s.trim_start().starts_with('{') => return Ok(s),
+        Ok(s) => s.into(),
+        Err(_) => v.extract().map_err(|_| {
+            errors::config_error(
+                py,
+                Some("dtnc_weights"),
+                "`dtnc_weights` must be the weights document (JSON text) or a path to it".to_string(),
+            )
+        })?,
+    };
+    evtraction::error::read_text(&path, "read weights document").map_err(|e| errors::engine_error(py, e))
 }
 
 /// Returns the effective config of a scenario as TOML text: every field, defaults filled in,
@@ -113,6 +130,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(training::train_dtnc, m)?)?;
     m.add_function(wrap_pyfunction!(training::load_dtnc_weights, m)?)?;
     m.add_class::<RunResult>()?;
+    m.add_function(wrap_pyfunction!(result::_result_from_state, m)?)?;
     m.add_class::<Simulation>()?;
     m.add_class::<vehicle_simulation::VehicleSimulation>()?;
     let x = errors::exceptions(py)?;

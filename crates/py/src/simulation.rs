@@ -50,11 +50,13 @@ impl Simulation {
         Ok(Self { core: Stepped::new(guarded(py, r)?) })
     }
 
-    /// Advances ``n`` control periods (default 1). Long batches run without the GIL.
+    /// Advances ``n`` control periods (default 1), never past ``steps_total``: a request beyond
+    /// the end is clamped to the steps left, and at the end nothing is stepped. Returns the number
+    /// of steps taken (``< n`` only at the end). Long batches run without the GIL.
     ///
     /// Raises ``DivergenceError`` if the plant diverges (the state is then the diverged one).
     #[pyo3(signature = (n=1))]
-    fn step(&mut self, py: Python<'_>, n: u64) -> PyResult<()> {
+    fn step(&mut self, py: Python<'_>, n: u64) -> PyResult<u64> {
         self.core.advance(py, n)
     }
 

@@ -33,8 +33,11 @@ impl<S: Stepper + Send> Stepped<S> {
         &self.config
     }
 
-    /// Advances `n` control periods; long batches run without the GIL.
-    pub(crate) fn advance(&mut self, py: Python<'_>, n: u64) -> PyResult<()> {
+    /// Advances `n` control periods, never past `steps_total` (a longer request is clamped to
+    /// the steps left; at the end nothing is stepped); returns the steps taken. Long batches run
+    /// without the GIL.
+    pub(crate) fn advance(&mut self, py: Python<'_>, n: u64) -> PyResult<u64> {
+        let n = n.min(self.sim.steps_total().saturating_sub(self.sim.step_index()));
         if self.poisoned {
             return Err(panic_error(
                 py,
@@ -50,13 +53,12 @@ impl<S: Stepper + Send> Stepped<S> {
         if r.is_err() {
             self.poisoned = true;
         }
-        guarded(py, r)
+        guarded(py, r).map(|()| n)
     }
 
     /// Steps to the end of the scenario.
     pub(crate) fn run_to_end(&mut self, py: Python<'_>) -> PyResult<()> {
-        let n = self.sim.steps_total().saturating_sub(self.sim.step_index());
-        self.advance(py, n)
+        self.advance(py, u64::MAX).map(|_| ())
     }
 
     pub(crate) fn metrics<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {

@@ -184,21 +184,33 @@ pub struct ObserverMetrics {
     pub angle_error_max_rad: f64,
 }
 
-/// Speed-response metrics (spec §8.2).
+/// Speed-response metrics (spec §8.2). A settling time the run never reached (the speed is still
+/// outside the band at the last sample of its window, or the window has no sample) is `null`,
+/// never the window's length, and then `settled` is `false`.
 #[derive(Clone, Copy, Debug, Serialize, PartialEq)]
 pub struct SpeedMetrics {
     /// (max_{t<t_step} Ω − Ω*)/Ω* [%], 0 if negative.
     pub overshoot_pct: f64,
-    /// Earliest t with |Ω − Ω*| ≤ 2 % Ω* until the load step [s].
-    pub settling_time_2pct_s: f64,
-    /// Same with 0.5 % [s].
-    pub settling_time_0p5pct_s: f64,
-    /// Time after the end of the reference ramp from which |Ω − Ω*| ≤ 0.5 % holds until the step [s].
-    pub settling_after_ramp_s: f64,
-    /// Ω* − min Ω over [t_step, t_step + 0.2 s) [rad/s].
-    pub load_step_dip_rad_s: f64,
-    /// Time after the step from which |Ω − Ω*| ≤ 0.1 % Ω* holds until t_step + 0.2 s [s].
-    pub load_step_recovery_s: f64,
+    /// Earliest t with |Ω − Ω*| ≤ 2 % Ω* until the load step [s]; `null` if never.
+    pub settling_time_2pct_s: Option<f64>,
+    /// Same with 0.5 % [s]; `null` if never.
+    pub settling_time_0p5pct_s: Option<f64>,
+    /// Time after the end of the reference ramp from which |Ω − Ω*| ≤ 0.5 % holds until the step
+    /// [s]; `null` if never.
+    pub settling_after_ramp_s: Option<f64>,
+    /// Ω* − min Ω over [t_step, t_step + 0.2 s) [rad/s]; `null` if the run ends before the step.
+    pub load_step_dip_rad_s: Option<f64>,
+    /// Time after the step from which |Ω − Ω*| ≤ 0.1 % Ω* holds until t_step + 0.2 s [s]; `null`
+    /// if it never recovers within the run.
+    pub load_step_recovery_s: Option<f64>,
+    /// `false` when any settling metric above is `null`. Written only then: a run that settled has
+    /// the same `metrics.json` as before the flag existed.
+    #[serde(skip_serializing_if = "is_true")]
+    pub settled: bool,
+}
+
+fn is_true(b: &bool) -> bool {
+    *b
 }
 
 /// Online speed-metric tracker.
@@ -214,6 +226,8 @@ pub struct SpeedTracker {
     viol_ramp: Option<f64>,
     min_after: f64,
     viol_recovery: Option<f64>,
+    last_before: Option<f64>,
+    last_after: Option<f64>,
 }
 
 impl SpeedTracker {
@@ -230,6 +244,8 @@ impl SpeedTracker {
             viol_ramp: None,
             min_after: f64::INFINITY,
             viol_recovery: None,
+            last_before: None,
+            last_after: None,
         }
     }
 
@@ -239,6 +255,7 @@ impl SpeedTracker {
         let e = (speed - self.target).abs();
         let w = self.target.abs();
         if t < self.t_step {
+            self.last_before = Some(t);
             self.max_before = self.max_before.max(speed * self.target.signum0());
             if e > 0.02 * w {
                 self.viol_2 = Some(t);
@@ -250,6 +267,7 @@ impl SpeedTracker {
                 }
             }
         } else if t < self.t_step + 0.2 {
+            self.last_after = Some(t);
             self.min_after = self.min_after.min(speed * self.target.signum0());
             if e > 0.001 * w && t > self.t_step {
                 self.viol_recovery = Some(t);
@@ -260,15 +278,34 @@ impl SpeedTracker {
     /// Final metrics.
     pub fn summary(&self) -> SpeedMetrics {
         let w = self.target.abs();
-        let after = |v: Option<f64>| v.map_or(0.0, |t| t + self.h);
-        SpeedMetrics {
-            overshoot_pct: (100.0 * (self.max_before - w) / w).max(0.0),
-            settling_time_2pct_s: after(self.viol_2),
-            settling_time_0p5pct_s: after(self.viol_05),
-            settling_after_ramp_s: self.viol_ramp.map_or(0.0, |t| (t + self.h - self.t_ramp_end).max(0.0)),
-            load_step_dip_rad_s: w - self.min_after,
-            load_step_recovery_s: self.viol_recovery.map_or(0.0, |t| t + self.h - self.t_step),
-        }
+        // A violation at the window's last sample: never settled (`None`); no violation: 0.
+        let settle = |v: Option<f64>, last: Option<f64>, f: &dyn Fn(f64) -> f64| match (v, last) {
+            (_, None) => None,
+            (Some(t), Some(l)) if t >= l => None,
+            (Some(t), _) => Some(f(t)),
+            (None, _) => Some(0.0),
+        };
+        let before = |v| settle(v, self.last_before, &|t| t + self.h);
+        let m = SpeedMetrics {
+            overshoot_pct: if self.last_before.is_some() {
+                (100.0 * (self.max_before - w) / w).max(0.0)
+            } else {
+                0.0
+            },
+            settling_time_2pct_s: before(self.viol_2),
+            settling_time_0p5pct_s: before(self.viol_05),
+            settling_after_ramp_s: settle(self.viol_ramp, self.last_before, &|t| {
+                (t + self.h - self.t_ramp_end).max(0.0)
+            }),
+            load_step_dip_rad_s: self.last_after.map(|_| w - self.min_after),
+            load_step_recovery_s: settle(self.viol_recovery, self.last_after, &|t| t + self.h - self.t_step),
+            settled: true,
+        };
+        let settled = [m.settling_time_2pct_s, m.settling_time_0p5pct_s, m.settling_after_ramp_s]
+            .iter()
+            .chain(&[m.load_step_dip_rad_s, m.load_step_recovery_s])
+            .all(Option::is_some);
+        SpeedMetrics { settled, ..m }
     }
 }
 
@@ -351,9 +388,34 @@ mod tests {
         }
         let s = t.summary();
         assert!((s.overshoot_pct - 1.0).abs() < 1e-12);
-        assert!((s.settling_after_ramp_s - 0.05).abs() < 1e-9, "{s:?}");
-        assert!((s.load_step_dip_rad_s - 2.0).abs() < 1e-12);
-        assert!((s.load_step_recovery_s - 0.05).abs() < 1e-9, "{s:?}");
-        assert!((s.settling_time_2pct_s - 0.196).abs() < 1e-9, "{s:?}");
+        assert!((s.settling_after_ramp_s.unwrap() - 0.05).abs() < 1e-9, "{s:?}");
+        assert!((s.load_step_dip_rad_s.unwrap() - 2.0).abs() < 1e-12);
+        assert!((s.load_step_recovery_s.unwrap() - 0.05).abs() < 1e-9, "{s:?}");
+        assert!((s.settling_time_2pct_s.unwrap() - 0.196).abs() < 1e-9, "{s:?}");
+        assert!(s.settled);
+        assert!(serde_json::to_value(s).unwrap().get("settled").is_none());
+    }
+
+    #[test]
+    fn a_response_that_never_settles_is_null_not_the_window_length() {
+        // Still ramping at the load step; the run ends before the step's recovery window closes.
+        let h = 1e-3;
+        let mut t = SpeedTracker::new(400.0, 0.1, 0.2, h);
+        for n in 0..150 {
+            let tt = n as f64 * h;
+            t.push(tt, 2000.0 * tt);
+        }
+        let s = t.summary();
+        assert_eq!(s.settling_time_2pct_s, None);
+        assert_eq!(s.settling_time_0p5pct_s, None);
+        assert_eq!(s.load_step_recovery_s, None);
+        assert!(s.load_step_dip_rad_s.is_some() && !s.settled);
+        let v = serde_json::to_value(s).unwrap();
+        assert_eq!(v["settled"], false);
+        assert!(v["settling_time_2pct_s"].is_null());
+        // A run that ends before the step has no dip (not -inf).
+        let mut t = SpeedTracker::new(400.0, 0.4, 0.2, h);
+        (0..100).for_each(|n| t.push(n as f64 * h, 0.0));
+        assert_eq!(t.summary().load_step_dip_rad_s, None);
     }
 }

@@ -2,7 +2,7 @@
 //! (spec motor-control §1.1; compare with lab data or `../reference/pmsm_dq_step.csv`).
 
 use crate::config::positive;
-use crate::error::{Result, config_err};
+use crate::error::{EngineError, Result, config_err};
 use pmsm::{Dq, Machine, MechParams, MotorParams, rk4_step};
 use serde::{Deserialize, Serialize};
 
@@ -40,6 +40,19 @@ impl Default for OpenLoopConfig {
     }
 }
 
+/// Largest |Ω| an open-loop run accepts [rad/s] (≈ 95 000 rpm; the RK4 step stays stable).
+pub const MAX_SPEED_MECH_RAD_S: f64 = 1e4;
+/// Largest |v_d|, |v_q| an open-loop run accepts [V].
+pub const MAX_VOLTAGE_V: f64 = 1e4;
+
+/// The trace signals of an open-loop run (the columns of its rows).
+pub const SIGNALS: [crate::trace::Signal; 4] = [
+    crate::trace::sig("t_s", "s", "/motor"),
+    crate::trace::sig("id_a", "A", "/motor"),
+    crate::trace::sig("iq_a", "A", "/motor"),
+    crate::trace::sig("torque_nm", "N*m", "/motor"),
+];
+
 /// Rows (t [s], i_d [A], i_q [A], T_e [N·m]).
 pub type OpenLoopRows = Vec<[f64; 4]>;
 
@@ -64,6 +77,24 @@ impl OpenLoopConfig {
         positive("t_end_s", self.t_end_s)?;
         positive("dt_s", self.dt_s)?;
         positive("h_s", self.h_s)?;
+        if self.speed_mech_rad_s.abs() > MAX_SPEED_MECH_RAD_S {
+            return Err(config_err(
+                "speed_mech_rad_s",
+                format!(
+                    "must be in [-{MAX_SPEED_MECH_RAD_S}, {MAX_SPEED_MECH_RAD_S}] rad/s (got {})",
+                    self.speed_mech_rad_s
+                ),
+            ));
+        }
+        for (name, v) in [("vd_v", self.vd_v), ("vq_v", self.vq_v)] {
+            if v.abs() > MAX_VOLTAGE_V {
+                return Err(config_err(
+                    name,
+                    format!("must be in [-{MAX_VOLTAGE_V}, {MAX_VOLTAGE_V}] V (got {v})"),
+                ));
+            }
+        }
+
         if self.t_end_s / self.dt_s > 1e7 {
             return Err(config_err("dt_s", "more than 1e7 output rows"));
         }
@@ -82,8 +113,19 @@ pub fn run(cfg: &OpenLoopConfig) -> Result<OpenLoopRows> {
     let h = cfg.dt_s / sub as f64;
     let mut psi = Dq::new(cfg.motor.flux_pm_wb, 0.0);
     let mut rows = Vec::with_capacity(n_rows as usize);
+    let i_limit = 20.0 * cfg.motor.i_max_a;
     for r in 0..n_rows {
         let i = m.current_dq(psi);
+        let bad = if !(psi.d.is_finite() && psi.q.is_finite()) {
+            Some("non-finite flux linkage".to_string())
+        } else if i.norm() > i_limit {
+            Some(format!("stator current {:.1} A exceeds 20 x i_max_a", i.norm()))
+        } else {
+            None
+        };
+        if let Some(detail) = bad {
+            return Err(EngineError::Diverged { t_s: r as f64 * cfg.dt_s, step: r * sub, detail });
+        }
         rows.push([r as f64 * cfg.dt_s, i.d, i.q, m.torque(psi)]);
         for j in 0..sub {
             let t0 = (r * sub + j) as f64 * h;

@@ -4,7 +4,7 @@
 
 use crate::config::{self, Test1Config};
 use crate::error::{EngineError, Result, config_err};
-use crate::trace::{Trace, sig};
+use crate::trace::Trace;
 use crate::{open_loop, test1, test2};
 use serde::Serialize;
 
@@ -208,15 +208,7 @@ fn open_loop_config(text: &str, ov: &Overrides) -> Result<String> {
 fn open_loop_run(text: &str, ov: &Overrides, _: Option<&str>) -> Result<RunOutput> {
     let c: open_loop::OpenLoopConfig = config::load_toml(text, ov)?;
     let rows = open_loop::run(&c)?;
-    let mut trace = Trace::new(
-        vec![
-            sig("t_s", "s", "/motor"),
-            sig("id_a", "A", "/motor"),
-            sig("iq_a", "A", "/motor"),
-            sig("torque_nm", "N*m", "/motor"),
-        ],
-        1,
-    );
+    let mut trace = Trace::new(open_loop::SIGNALS.to_vec(), 1);
     for r in &rows {
         trace.record((r[0] * 1e9 + 0.5) as u64, r);
     }

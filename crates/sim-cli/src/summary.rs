@@ -14,10 +14,16 @@ impl fmt::Display for Test1Metrics {
             "test1  controller={:?} speed_source={:?}  T_s={} s",
             self.controller, self.speed_source, self.control_period_s
         )?;
+        let opt =
+            |v: Option<f64>, prec: usize| v.map_or_else(|| "never".to_string(), |x| format!("{x:.prec$}"));
         writeln!(
             f,
-            "  speed   overshoot {:.3} %  settle(2%) {:.4} s  dip {:.3} rad/s  recovery {:.4} s",
-            s.overshoot_pct, s.settling_time_2pct_s, s.load_step_dip_rad_s, s.load_step_recovery_s
+            "  speed   overshoot {:.3} %  settle(2%) {} s  dip {} rad/s  recovery {} s{}",
+            s.overshoot_pct,
+            opt(s.settling_time_2pct_s, 4),
+            opt(s.load_step_dip_rad_s, 3),
+            opt(s.load_step_recovery_s, 4),
+            if s.settled { "" } else { "  (not settled)" }
         )?;
         for (n, w) in [("pre ", &self.windows.pre), ("post", &self.windows.post)] {
             writeln!(
@@ -46,20 +52,26 @@ impl fmt::Display for Test2Metrics {
             "test2  variant={} speed_source={:?} master={:?}  T_s={} s  {} steps",
             self.variant, self.speed_source, self.master_selection, self.control_period_s, self.steps
         )?;
-        let s = &self.straight;
-        writeln!(
-            f,
-            "  straight [{:.1},{:.1}) s: v_x {:.4} m/s (error {:+.2e})  T_em {:.2}/{:.2}/{:.2}/{:.2} N·m",
-            s.t0_s,
-            s.t1_s,
-            s.speed_mean_mps,
-            s.speed_error_mean_mps,
-            s.torque_mean_nm[0],
-            s.torque_mean_nm[1],
-            s.torque_mean_nm[2],
-            s.torque_mean_nm[3]
-        )?;
-        for t in &self.turns {
+        match &self.straight {
+            Some(s) => writeln!(
+                f,
+                "  straight [{:.1},{:.1}) s: v_x {:.4} m/s (error {:+.2e})  T_em {:.2}/{:.2}/{:.2}/{:.2} N·m",
+                s.t0_s,
+                s.t1_s,
+                s.speed_mean_mps,
+                s.speed_error_mean_mps,
+                s.torque_mean_nm[0],
+                s.torque_mean_nm[1],
+                s.torque_mean_nm[2],
+                s.torque_mean_nm[3]
+            )?,
+            None => writeln!(f, "  straight: window not reached (the run ends at {} s)", self.t_end_s)?,
+        }
+        for (n, t) in self.turns.iter().enumerate() {
+            let Some(t) = t else {
+                writeln!(f, "  turn {}: window not reached (the run ends at {} s)", n + 1, self.t_end_s)?;
+                continue;
+            };
             writeln!(
                 f,
                 "  {:5} turn [{:.1},{:.1}) s: r {:+.5} rad/s (linear {:+.5})  a_y {:+.4} m/s²  outer/inner {:.5} (command {:.5})  outer ΔF_z {:+.1} N",

@@ -47,12 +47,16 @@ fn test1_writes_metrics_trace_and_mcap() {
         ]
     );
     assert!(stdout.contains(m["trace_sha256"].as_str().unwrap()));
+    // The load step at 0.07 s comes before the ramp to 400 rad/s ends (0.2 s): never settled.
+    assert_eq!(m["speed"]["settled"], false);
+    assert!(m["speed"]["settling_time_2pct_s"].is_null());
     assert_eq!(
         keys(&m["speed"]),
         [
             "load_step_dip_rad_s",
             "load_step_recovery_s",
             "overshoot_pct",
+            "settled",
             "settling_after_ramp_s",
             "settling_time_0p5pct_s",
             "settling_time_2pct_s"

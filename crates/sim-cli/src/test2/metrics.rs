@@ -122,8 +122,9 @@ pub struct LaunchMetrics {
     pub torque_mean_nm: [f64; 4],
     /// v_x at t = 2 s [m/s] (§6.5 #2: ≈ 0.91).
     pub vx_at_2s_mps: f64,
-    /// First time v_x ≥ 0.99 v* [s] (§6.5 #2: 4.36 ± 0.1); 0 if never or at t = 0.
-    pub t_99pct_s: f64,
+    /// First time v_x ≥ 0.99 v* [s] (§6.5 #2: 4.36 ± 0.1); 0 at t = 0 (a flying start), `null`
+    /// if never within the run.
+    pub t_99pct_s: Option<f64>,
     /// Fraction of [0.5, 2.0) s with the front motor master, per inverter [-].
     pub front_master_fraction: [f64; 2],
 }
@@ -166,10 +167,11 @@ pub struct Test2Metrics {
     pub steps: u64,
     /// sha256 of the full-resolution trace.
     pub trace_sha256: String,
-    /// Straight window.
-    pub straight: StraightMetrics,
-    /// Right turn, then left turn.
-    pub turns: [TurnMetrics; 2],
+    /// Straight window; `null` when the run ends before the window does (`scenario.t_end_s` <
+    /// the window's t1), so a short run reports no numbers it did not measure.
+    pub straight: Option<StraightMetrics>,
+    /// Right turn, then left turn; each `null` when the run ends before its window does.
+    pub turns: [Option<TurnMetrics>; 2],
     /// Launch and static checks.
     pub launch: LaunchMetrics,
     /// max ρ_i over every control step [-] (must stay < 1).
@@ -191,6 +193,7 @@ pub struct Test2Metrics {
 pub(super) struct TurnAcc {
     t0: f64,
     t1: f64,
+    t_end: f64,
     delta: Stats,
     vx: Stats,
     r: Stats,
@@ -208,20 +211,24 @@ pub(super) struct TurnAcc {
 }
 
 impl TurnAcc {
-    fn new(w: [f64; 2]) -> Self {
-        Self { t0: w[0], t1: w[1], ..Self::default() }
+    fn new(w: [f64; 2], t_end: f64) -> Self {
+        Self { t0: w[0], t1: w[1], t_end, ..Self::default() }
     }
     fn contains(&self, t: f64) -> bool {
         t >= self.t0 && t < self.t1
     }
-    pub(super) fn summary(&self, p: &Params) -> TurnMetrics {
+    /// The window's metrics, `None` when the run (of `t_end` [s]) ends before the window does.
+    pub(super) fn summary(&self, p: &Params) -> Option<TurnMetrics> {
+        if !reached(self.t1, self.t_end) {
+            return None;
+        }
         let delta = self.delta.mean();
         let right = delta < 0.0;
         let (outer, inner) = if right { ([2, 3], [0, 1]) } else { ([0, 1], [2, 3]) };
         let mean2 = |a: &[Stats; 4], ix: [usize; 2]| 0.5 * (a[ix[0]].mean() + a[ix[1]].mean());
         let v = self.vx.mean();
         let n = self.delta.count().max(1) as f64;
-        TurnMetrics {
+        Some(TurnMetrics {
             direction: if right { "right" } else { "left" },
             t0_s: self.t0,
             t1_s: self.t1,
@@ -240,8 +247,13 @@ impl TurnAcc {
             axle_fy_mean_n: [self.fy_axle[0].mean(), self.fy_axle[1].mean()],
             front_master_fraction: [self.front_master[0] as f64 / n, self.front_master[1] as f64 / n],
             torque_abs_max_nm: self.torque_abs_max,
-        }
+        })
     }
+}
+
+/// Whether a run of `t_end` [s] covers a window ending at `t1` [s].
+fn reached(t1: f64, t_end: f64) -> bool {
+    t1 <= t_end + 1e-9
 }
 
 /// What the metrics see of one control step (at t_k, before its integration).
@@ -281,6 +293,7 @@ pub(super) struct Test2Acc {
     pub straight_r_max: f64,
     pub straight_w: [f64; 2],
     pub turns: [TurnAcc; 2],
+    pub t_end: f64,
     pub static_fz: [f64; 4],
     pub launch_ax: Stats,
     pub launch_fz: [Stats; 4],
@@ -308,7 +321,11 @@ impl Test2Acc {
             straight_vy_max: 0.0,
             straight_r_max: 0.0,
             straight_w: s.straight_window_s,
-            turns: [TurnAcc::new(s.turn_windows_s[0]), TurnAcc::new(s.turn_windows_s[1])],
+            turns: [
+                TurnAcc::new(s.turn_windows_s[0], s.t_end_s),
+                TurnAcc::new(s.turn_windows_s[1], s.t_end_s),
+            ],
+            t_end: s.t_end_s,
             static_fz: [0.0; 4],
             launch_ax: Stats::default(),
             launch_fz: [Stats::default(); 4],
@@ -416,9 +433,12 @@ impl Test2Acc {
         }
     }
 
-    /// The straight-window metrics.
-    pub fn straight(&self) -> StraightMetrics {
-        StraightMetrics {
+    /// The straight-window metrics, `None` when the run ends before the window does.
+    pub fn straight(&self) -> Option<StraightMetrics> {
+        if !reached(self.straight_w[1], self.t_end) {
+            return None;
+        }
+        Some(StraightMetrics {
             t0_s: self.straight_w[0],
             t1_s: self.straight_w[1],
             speed_mean_mps: self.straight_vx.mean(),
@@ -428,7 +448,7 @@ impl Test2Acc {
             torque_ref_std_nm: core::array::from_fn(|i| self.straight_torque_ref[i].std()),
             vy_abs_max_mps: self.straight_vy_max,
             yaw_rate_abs_max_radps: self.straight_r_max,
-        }
+        })
     }
 
     /// The launch metrics.
@@ -440,7 +460,7 @@ impl Test2Acc {
             fz_mean_n: core::array::from_fn(|i| self.launch_fz[i].mean()),
             torque_mean_nm: core::array::from_fn(|i| self.launch_torque[i].mean()),
             vx_at_2s_mps: self.vx_at_2s,
-            t_99pct_s: self.t_99.unwrap_or(0.0),
+            t_99pct_s: self.t_99,
             front_master_fraction: [
                 self.launch_front_master[0] as f64 / n_l,
                 self.launch_front_master[1] as f64 / n_l,
