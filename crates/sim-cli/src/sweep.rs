@@ -94,8 +94,8 @@ impl SweepSpec {
         for (i, ov) in cases.iter().enumerate() {
             let named = |e: EngineError| {
                 let vals: Vec<String> = ov.iter().map(|(k, v)| format!("{k} = {v}")).collect();
-                let field = e.field().map(str::to_string).unwrap_or_else(|| "grid".to_string());
-                config_err(&format!("grid.{field}"), format!("case {i} ({}): {e}", vals.join(", ")))
+                let field = e.field().map_or_else(|| "grid".to_string(), |f| format!("grid.{f}"));
+                config_err(&field, format!("case {i} ({}): {e}", vals.join(", ")))
             };
             scenario::effective_config(&self.scenario, &self.base, ov).map_err(named)?;
             limits::check(&self.scenario, &self.base, ov, &self.limits).map_err(named)?;
