@@ -78,7 +78,7 @@ const STATE_VERSION: u32 = 1;
 /// The engine's signal set with these names (Test 1, Test 2, open-loop), if any.
 fn signals_named(names: &[String]) -> Option<Vec<evtraction::trace::Signal>> {
     let sets: [&[evtraction::trace::Signal]; 3] =
-        [evtraction::test1::SIGNALS, &evtraction::test2::SIGNALS, &evtraction::open_loop::SIGNALS];
+        [evtraction::test1::SIGNALS, evtraction::test2::SIGNALS, &evtraction::open_loop::SIGNALS];
     sets.into_iter()
         .find(|set| set.len() == names.len() && set.iter().zip(names).all(|(s, n)| s.name == n))
         .map(<[_]>::to_vec)

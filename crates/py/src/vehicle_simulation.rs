@@ -40,13 +40,13 @@ impl VehicleSimulation {
     }
 
     /// Advances ``n`` control periods (default 1), never past ``steps_total``: a request beyond
-    /// the end is clamped to the steps left, and at the end nothing is stepped. Returns the number
-    /// of steps taken (``< n`` only at the end). Long batches run without the GIL.
+    /// the end is clamped to the steps left (``step_index`` tells how far it got), and at the end
+    /// nothing is stepped. Long batches run without the GIL.
     ///
     /// Raises ``DivergenceError`` if the plant diverges (the state is then the diverged one).
     #[pyo3(signature = (n=1))]
-    fn step(&mut self, py: Python<'_>, n: u64) -> PyResult<u64> {
-        self.core.advance(py, n)
+    fn step(&mut self, py: Python<'_>, n: u64) -> PyResult<()> {
+        self.core.advance(py, n).map(|_| ())
     }
 
     /// Steers δ [rad] (front-axle reference angle, ISO: positive = left) from the next step on;

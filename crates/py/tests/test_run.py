@@ -147,7 +147,7 @@ def test_writers(tmp_path, short):
     lines = (tmp_path / "t.csv").read_text().splitlines()
     assert lines[0].split(",") == list(r.trace) and len(lines) == len(r) + 1
     assert (tmp_path / "t.mcap").read_bytes()[:8] == b"\x89MCAP0\r\n"
-    assert sorted(p.name for p in (tmp_path / "all").iterdir()) == ["config.toml", "metrics.json", "trace.csv", "trace.mcap"]
+    assert sorted(p.name for p in (tmp_path / "all").iterdir()) == ["config.toml", "metrics.json", "run.json", "trace.csv", "trace.mcap"]
 
 
 def test_run_releases_the_gil():

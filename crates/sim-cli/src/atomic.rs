@@ -7,7 +7,7 @@
 //! - The files of the previous run that its `run.json` lists and the new run does not write are
 //!   removed when the new run completes; nothing else in the directory is touched.
 //! - Temporary names are unique per process and file, and the commit (the renames) holds an
-//!   exclusive lock on `DIR/.evtraction.lock`, so two runs into one directory never interleave:
+//!   exclusive lock on the directory itself (`flock`), so two runs into one directory never interleave:
 //!   the directory ends with one run's complete set of files.
 
 use crate::error::{EngineError, IoContext, Result};
@@ -21,8 +21,6 @@ use std::sync::atomic::{AtomicU64, Ordering};
 pub const RUN_MARKER: &str = "run.json";
 /// Name of the file written last.
 pub const METRICS: &str = "metrics.json";
-/// Name of the lock file held during a commit.
-pub const LOCK: &str = ".evtraction.lock";
 
 /// SIGINT/SIGTERM handling for a command-line shell: outside output writing a signal ends the
 /// process at once (exit 130, nothing half-written exists); while a [`Transaction`] is open it
@@ -175,8 +173,18 @@ impl Transaction {
     /// Starts writing a run into `dir` (created if needed and checked writable).
     pub fn begin(dir: &Path) -> Result<Self> {
         check_dir(dir)?;
+        Ok(Self::open_in(dir))
+    }
+
+    /// Starts writing into `dir` as it is (not created: a lone file into a missing directory
+    /// fails naming the file, "cannot write DIR/FILE: not found").
+    pub fn begin_existing(dir: &Path) -> Self {
+        Self::open_in(dir)
+    }
+
+    fn open_in(dir: &Path) -> Self {
         signals::enter();
-        Ok(Self { dir: dir.to_path_buf(), files: Vec::new(), fault_after_bytes: None, open: true })
+        Self { dir: dir.to_path_buf(), files: Vec::new(), fault_after_bytes: None, open: true }
     }
 
     /// Test seam: every file written from now on fails with ENOSPC ("No space left on device")
@@ -315,24 +323,23 @@ impl Drop for Transaction {
     }
 }
 
-/// Exclusive advisory lock on `DIR/.evtraction.lock` (Unix `flock`; released when dropped or
-/// when the process dies). Elsewhere only the unique temporary names apply.
+/// Exclusive advisory lock on the output directory itself (Unix `flock` on the directory's
+/// descriptor: no lock file is left; released when dropped or when the process dies). Elsewhere
+/// only the unique temporary names apply.
 struct DirLock {
     _file: File,
 }
 
 impl DirLock {
     fn acquire(dir: &Path) -> Result<Self> {
-        let p = dir.join(LOCK);
-        let file =
-            OpenOptions::new().create(true).truncate(false).write(true).open(&p).at(&p, "open the lock")?;
+        let file = File::open(dir).at(dir, "open for locking")?;
         #[cfg(unix)]
         {
             use std::os::fd::AsRawFd;
             // SAFETY: a valid open descriptor; flock has no memory effects.
             let rc = unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX) };
             if rc != 0 {
-                return Err(io::Error::last_os_error()).at(&p, "lock");
+                return Err(io::Error::last_os_error()).at(dir, "lock");
             }
         }
         Ok(Self { _file: file })
@@ -365,7 +372,7 @@ mod tests {
         t.text("metrics.json", "{}\n").unwrap();
         t.text("trace.csv", "a\n1\n").unwrap();
         t.commit(RunMarker::new("test1", Some("abc"))).unwrap();
-        assert_eq!(names(&d), [".evtraction.lock", "metrics.json", "run.json", "trace.csv"]);
+        assert_eq!(names(&d), ["metrics.json", "run.json", "trace.csv"]);
         let m: RunMarker = serde_json::from_str(&fs::read_to_string(d.join("run.json")).unwrap()).unwrap();
         assert_eq!((m.status.as_str(), m.digest.as_deref()), ("complete", Some("abc")));
         assert_eq!(m.files, ["trace.csv", "metrics.json"]);
@@ -380,7 +387,7 @@ mod tests {
         t.text("trace.csv", "b").unwrap();
         t.text("metrics.json", "{\"new\": 1}").unwrap();
         t.commit(RunMarker::new("test1", None)).unwrap();
-        assert_eq!(names(&d), [".evtraction.lock", "metrics.json", "mine.txt", "run.json", "trace.csv"]);
+        assert_eq!(names(&d), ["metrics.json", "mine.txt", "run.json", "trace.csv"]);
         assert_eq!(fs::read_to_string(d.join("trace.csv")).unwrap(), "b");
         fs::remove_dir_all(&d).unwrap();
     }
@@ -395,7 +402,7 @@ mod tests {
         let s = e.to_string();
         assert!(s.contains("cannot write") && s.contains("trace.csv") && s.contains("No space left"), "{s}");
         drop(t);
-        assert_eq!(names(&d), Vec::<String>::new());
+        assert!(names(&d).is_empty(), "{:?}", names(&d));
         fs::remove_dir_all(&d).unwrap();
     }
 
@@ -409,7 +416,7 @@ mod tests {
         t.text("metrics.json", "new").unwrap();
         drop(t);
         assert_eq!(fs::read_to_string(d.join("metrics.json")).unwrap(), "old");
-        assert_eq!(names(&d), [".evtraction.lock", "metrics.json", "run.json"]);
+        assert_eq!(names(&d), ["metrics.json", "run.json"]);
         fs::remove_dir_all(&d).unwrap();
     }
 

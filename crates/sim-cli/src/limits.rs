@@ -152,13 +152,16 @@ pub fn check_cases(n: u128, limits: &Limits) -> Result<()> {
     Ok(())
 }
 
+/// Dotted overrides, owned.
+pub type Overrides = Vec<(String, toml::Value)>;
+
 /// Splits a `[limits]` section (and `limits.*` overrides) off a config: returns the config text
 /// without it, the remaining overrides and the limits (over `base`).
 pub fn split(
     text: &str,
     overrides: &[(String, toml::Value)],
     base: Limits,
-) -> Result<(String, Vec<(String, toml::Value)>, Limits)> {
+) -> Result<(String, Overrides, Limits)> {
     let mut table: toml::Table =
         text.parse().map_err(|e: toml::de::Error| EngineError::parse(e.to_string()))?;
     let mut section = match table.remove("limits") {

@@ -33,7 +33,7 @@ fn split_path(path: &Path) -> Result<(&Path, &str)> {
 /// under either name. Errors name `path`.
 pub fn write_file(path: &Path, write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>) -> Result<()> {
     let (dir, name) = split_path(path)?;
-    let mut t = Transaction::begin(dir)?;
+    let mut t = Transaction::begin_existing(dir);
     t.file(name, |w| write(w))?;
     t.commit_single()
 }
@@ -123,7 +123,7 @@ const MCAP_CHUNK_BYTES: u64 = 1 << 20;
 /// [`RunOutput::metadata`].
 pub fn write_mcap(path: &Path, run: &RunOutput, schema_prefix: &str) -> Result<()> {
     let (dir, name) = split_path(path)?;
-    let mut t = Transaction::begin(dir)?;
+    let mut t = Transaction::begin_existing(dir);
     mcap_file(&mut t, name, run, schema_prefix)?;
     t.commit_single()
 }

@@ -8,7 +8,7 @@
 //! config is a fixed point of `effective_config` and has a size estimate; a weights document with
 //! a changed weight and the old content hash is refused; an accepted sweep has at most
 //! `max_cases` cases, each with a valid config. Every target prints its execution count.
-//! `EVTRACTION_FUZZ_CASES` sets the generated cases per target (default 4000).
+//! `EVTRACTION_FUZZ_CASES` sets the generated cases per target (default 10 000).
 
 use evtraction::config::{parse_override, set_dotted};
 use evtraction::limits;
@@ -37,7 +37,7 @@ fn corpus(kind: &str) -> Vec<(String, String)> {
 }
 
 fn cases() -> u32 {
-    std::env::var("EVTRACTION_FUZZ_CASES").ok().and_then(|s| s.parse().ok()).unwrap_or(4000)
+    std::env::var("EVTRACTION_FUZZ_CASES").ok().and_then(|s| s.parse().ok()).unwrap_or(10_000)
 }
 
 /// Every dotted key of a table (leaves only).
@@ -234,10 +234,11 @@ fn weights_changed(doc: &serde_json::Value, w: f64) -> Option<String> {
 /// The weights property: parse never panics; a weight changed under the old hash is refused.
 fn check_weights(text: &str) -> bool {
     let ok = evtraction::models::parse(text).is_ok();
-    if ok && let Ok(doc) = serde_json::from_str::<serde_json::Value>(text) {
-        if let Some(t) = weights_changed(&doc, 0.123_456_789) {
-            assert!(evtraction::models::parse(&t).is_err(), "a changed weight passed the content hash");
-        }
+    if ok
+        && let Ok(doc) = serde_json::from_str::<serde_json::Value>(text)
+        && let Some(t) = weights_changed(&doc, 0.123_456_789)
+    {
+        assert!(evtraction::models::parse(&t).is_err(), "a changed weight passed the content hash");
     }
     ok
 }

@@ -31,9 +31,9 @@ fn names(dir: &Path) -> Vec<String> {
     v
 }
 
-/// No file that looks complete and no temporary file: at most the lock.
+/// No file that looks complete and no temporary file.
 fn assert_no_outputs(dir: &Path, case: &str) {
-    let left: Vec<String> = names(dir).into_iter().filter(|n| n != ".evtraction.lock").collect();
+    let left = names(dir);
     assert!(left.is_empty(), "{case}: left behind {left:?}");
 }
 
@@ -504,10 +504,7 @@ fn outputs_cannot_lie() {
         .lines()
         .find_map(|l| l.strip_prefix("trace_sha256 ").map(str::to_string))
         .unwrap();
-    assert_eq!(
-        names(&out),
-        [".evtraction.lock", "config.toml", "metrics.json", "run.json", "trace.csv", "trace.mcap"]
-    );
+    assert_eq!(names(&out), ["config.toml", "metrics.json", "run.json", "trace.csv", "trace.mcap"]);
     let marker: serde_json::Value =
         serde_json::from_str(&fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
     assert_eq!(marker["status"], "complete");
@@ -524,14 +521,10 @@ fn outputs_cannot_lie() {
     fs::write(&outside, "keep").unwrap();
     fs::write(out.join("old.csv"), "stale").unwrap();
     fs::write(out.join("mine.txt"), "keep").unwrap();
+    fs::write(out.join(".hidden"), "keep").unwrap();
     let mut m = marker.clone();
-    m["files"] = serde_json::json!([
-        "old.csv",
-        "../complete-outside.txt",
-        "/etc/hostname",
-        ".evtraction.lock",
-        "metrics.json"
-    ]);
+    m["files"] =
+        serde_json::json!(["old.csv", "../complete-outside.txt", "/etc/hostname", ".hidden", "metrics.json"]);
     fs::write(out.join("run.json"), m.to_string()).unwrap();
     let o = bin()
         .arg("open-loop")
@@ -542,15 +535,7 @@ fn outputs_cannot_lie() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(
         names(&out),
-        [
-            ".evtraction.lock",
-            "config.toml",
-            "mine.txt",
-            "open_loop.csv",
-            "run.json",
-            "trace.csv",
-            "trace.mcap"
-        ]
+        [".hidden", "config.toml", "mine.txt", "open_loop.csv", "run.json", "trace.csv", "trace.mcap"]
     );
     assert!(outside.exists(), "a path outside the directory was removed");
     let marker: serde_json::Value =
@@ -708,7 +693,7 @@ fn a_full_disk_leaves_no_metrics() {
             let _ = Command::new("umount").arg(&mnt).status();
             assert!(!o.status.success(), "{e}");
             assert!(e.contains("No space left on device") && e.contains(mnt.to_str().unwrap()), "{e}");
-            assert!(listing.iter().all(|n| n == ".evtraction.lock"), "{listing:?}");
+            assert!(listing.is_empty(), "{listing:?}");
             cases += 1;
         } else {
             eprintln!("hostile full-disk: no tmpfs mount here (not root?); the writer seam covers it");
@@ -762,6 +747,7 @@ fn writers_keep_non_finite_values_non_finite() {
         config: String::new(),
     };
     let dir = tmp("nonfinite");
+    fs::create_dir_all(&dir).unwrap();
     evtraction::output::write_mcap(&dir.join("t.mcap"), &run, "x.").unwrap();
     let bytes = fs::read(dir.join("t.mcap")).unwrap();
     let vals: Vec<serde_json::Value> = mcap::MessageStream::new(&bytes)
