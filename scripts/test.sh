@@ -41,8 +41,13 @@ command -v qemu-system-arm >/dev/null 2>&1 && qemu-system-arm --version | head -
 export EVTRACTION_FW_IMAGE="${CARGO_TARGET_DIR:-$PWD/target/fw}/thumbv7em-none-eabihf/release/evtraction-fw"
 
 step "cargo test (workspace, all targets; benches run once in test mode)"
-cargo test --workspace --all-targets
+# The fuzz targets run a short smoke here and in full (with their figures) in the next step.
+EVTRACTION_FUZZ_CASES=200 cargo test --workspace --all-targets
 cargo test --workspace --doc
+
+step "fuzz: config + --set, weights document, sweep file (proptest, corpus replayed first)"
+cargo test -p sim-cli --test fuzz -- --nocapture 2>&1 | tee target/fuzz.log | grep -E '^fuzz |test result'
+grep -q 'test result: ok' target/fuzz.log
 
 step "processor-in-the-loop: firmware on QEMU mps2-an386 vs host f32 (0.05 s Test 1)"
 ./scripts/pil.sh

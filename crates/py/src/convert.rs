@@ -139,7 +139,21 @@ pub(crate) fn config_text(
                 dict_to_table(py, d, "")?
             } else if c.is_instance_of::<PyString>() || c.hasattr("__fspath__")? {
                 let path: std::path::PathBuf = c.extract()?;
-                let text = std::fs::read_to_string(&path)?;
+                let text = std::fs::read_to_string(&path).map_err(|e| {
+                    // OSError(errno, strerror, filename) is FileNotFoundError, PermissionError, …
+                    // by errno, and its message names the file and what was being done.
+                    let what =
+                        evtraction::EngineError::Io { path: path.clone(), action: "read config", source: e };
+                    let errno = match &what {
+                        evtraction::EngineError::Io { source, .. } => source.raw_os_error().unwrap_or(0),
+                        _ => 0,
+                    };
+                    pyo3::exceptions::PyOSError::new_err((
+                        errno,
+                        what.to_string(),
+                        path.display().to_string(),
+                    ))
+                })?;
                 text.parse::<toml::Table>().map_err(|e| {
                     config_error(py, None, format!("config parse error in {}: {e}", path.display()))
                 })?

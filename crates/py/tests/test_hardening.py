@@ -90,3 +90,9 @@ def test_save_into_an_unwritable_place_names_it(tmp_path):
     r.save(tmp_path / "ok")
     names = sorted(p.name for p in (tmp_path / "ok").iterdir())
     assert names == ["config.toml", "metrics.json", "run.json", "trace.csv", "trace.mcap"]
+
+
+def test_a_missing_config_names_the_file(tmp_path):
+    with pytest.raises(FileNotFoundError, match=r"cannot read config .*missing\.toml: not found") as e:
+        ev.run("test1", tmp_path / "missing.toml")
+    assert e.value.filename == str(tmp_path / "missing.toml")
