@@ -105,7 +105,7 @@ fn test2_paper_speed_turns_and_shared_inverters() {
         assert!((1..=4).contains(&inv.master_final));
     }
     // Decision 3: the front motors are master during the launch.
-    assert!(m.launch.front_master_fraction.iter().all(|f| *f > 0.5), "{:?}", m.launch);
+    assert!(m.launch.front_master_fraction.unwrap().iter().all(|f| *f > 0.5), "{:?}", m.launch);
 }
 
 #[test]
@@ -203,16 +203,17 @@ fn master_is_the_more_loaded_machine() {
 fn test2_launch_and_load_transfer_match_the_coupled_drive() {
     for (name, (m, _)) in [("encoder", paper_encoder()), ("sensorless", paper())] {
         let l = &m.launch;
-        near(&format!("{name} a_x"), l.ax_mean_mps2, sv::COUPLED_LAUNCH_AX_MPS2, 0.004);
-        near(&format!("{name} v_x(2 s)"), l.vx_at_2s_mps, sv::COUPLED_VX_AT_2S_MPS, 0.01);
+        let (torque_mean_nm, fz_mean_n) = (l.torque_mean_nm.unwrap(), l.fz_mean_n.unwrap());
+        near(&format!("{name} a_x"), l.ax_mean_mps2.unwrap(), sv::COUPLED_LAUNCH_AX_MPS2, 0.004);
+        near(&format!("{name} v_x(2 s)"), l.vx_at_2s_mps.unwrap(), sv::COUPLED_VX_AT_2S_MPS, 0.01);
         near(&format!("{name} t_99"), l.t_99pct_s.expect("reaches 0.99 v*"), sv::COUPLED_T99_S, 0.1);
         for side in 0..2 {
-            let (f, r) = (l.torque_mean_nm[2 * side], l.torque_mean_nm[2 * side + 1]);
+            let (f, r) = (torque_mean_nm[2 * side], torque_mean_nm[2 * side + 1]);
             assert!(f > 65.0 && r > 65.0 && (f - r).abs() < 0.1, "{name} launch torques {f} {r}");
-            near(&format!("{name} front F_z"), l.fz_mean_n[2 * side], sv::COUPLED_LAUNCH_FZ_N.0, 5.0);
-            near(&format!("{name} rear F_z"), l.fz_mean_n[2 * side + 1], sv::COUPLED_LAUNCH_FZ_N.1, 5.0);
-            let lost = l.static_fz_n[2 * side] - l.fz_mean_n[2 * side];
-            let gained = l.fz_mean_n[2 * side + 1] - l.static_fz_n[2 * side + 1];
+            near(&format!("{name} front F_z"), fz_mean_n[2 * side], sv::COUPLED_LAUNCH_FZ_N.0, 5.0);
+            near(&format!("{name} rear F_z"), fz_mean_n[2 * side + 1], sv::COUPLED_LAUNCH_FZ_N.1, 5.0);
+            let lost = l.static_fz_n[2 * side] - fz_mean_n[2 * side];
+            let gained = fz_mean_n[2 * side + 1] - l.static_fz_n[2 * side + 1];
             assert!((lost - gained).abs() < 1e-6 * lost, "{name}: front −{lost} N, rear +{gained} N");
         }
     }

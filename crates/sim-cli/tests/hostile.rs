@@ -413,7 +413,8 @@ fn shortened_runs_report_null_not_numbers_they_did_not_measure() {
     let m = run("t2-half", &["test2", "--set", "scenario.t_end_s=0.5"]);
     assert!(m["straight"].is_null(), "{}", m["straight"]);
     assert!(m["turns"][0].is_null() && m["turns"][1].is_null());
-    assert!(m["launch"]["t_99pct_s"].is_null());
+    assert!(m["launch"]["t_99pct_s"].is_null() && m["launch"]["ax_mean_mps2"].is_null());
+    assert!(m["launch"]["static_fz_n"][0].as_f64().unwrap() > 4000.0);
     let m = run(
         "t2-windows-inside",
         &["test2", "--set", "scenario.t_end_s=0.5", "--set", "scenario.straight_window_s=[0.3,0.5]"],

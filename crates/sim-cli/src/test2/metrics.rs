@@ -114,19 +114,20 @@ pub struct LaunchMetrics {
     /// F_z per wheel at t = 0 [N] (4311.7 front, 3349.9 rear).
     pub static_fz_n: [f64; 4],
     /// mean a_x over [0.5, 2.0) s [m/s²] (vehicle §6.5 #2, v1.2: 0.453 ± 0.004 with the DTC drive).
-    pub ax_mean_mps2: f64,
+    /// The launch-window fields are `null` for a run that ends before 2 s.
+    pub ax_mean_mps2: Option<f64>,
     /// mean F_z per wheel over [0.5, 2.0) s [N] (§6.5 #3: fronts ≈ 4242, rears ≈ 3420 ± 5).
-    pub fz_mean_n: [f64; 4],
+    pub fz_mean_n: Option<[f64; 4]>,
     /// mean T_em per motor over [0.5, 2.0) s [N·m] (§6.5 #2: both at T_max, the slave within
     /// 0.1 N·m of the master).
-    pub torque_mean_nm: [f64; 4],
+    pub torque_mean_nm: Option<[f64; 4]>,
     /// v_x at t = 2 s [m/s] (§6.5 #2: ≈ 0.91).
-    pub vx_at_2s_mps: f64,
+    pub vx_at_2s_mps: Option<f64>,
     /// First time v_x ≥ 0.99 v* [s] (§6.5 #2: 4.36 ± 0.1); 0 at t = 0 (a flying start), `null`
     /// if never within the run.
     pub t_99pct_s: Option<f64>,
     /// Fraction of [0.5, 2.0) s with the front motor master, per inverter [-].
-    pub front_master_fraction: [f64; 2],
+    pub front_master_fraction: Option<[f64; 2]>,
 }
 
 /// Energy bookkeeping (vehicle §6.5 #10 with the electrical side) [J].
@@ -454,17 +455,19 @@ impl Test2Acc {
     /// The launch metrics.
     pub fn launch(&self) -> LaunchMetrics {
         let n_l = self.launch_ax.count().max(1) as f64;
+        let done = reached(2.0, self.t_end);
+        let w = |v| if done { Some(v) } else { None };
         LaunchMetrics {
             static_fz_n: self.static_fz,
-            ax_mean_mps2: self.launch_ax.mean(),
-            fz_mean_n: core::array::from_fn(|i| self.launch_fz[i].mean()),
-            torque_mean_nm: core::array::from_fn(|i| self.launch_torque[i].mean()),
-            vx_at_2s_mps: self.vx_at_2s,
+            ax_mean_mps2: w(self.launch_ax.mean()),
+            fz_mean_n: done.then(|| core::array::from_fn(|i| self.launch_fz[i].mean())),
+            torque_mean_nm: done.then(|| core::array::from_fn(|i| self.launch_torque[i].mean())),
+            vx_at_2s_mps: w(self.vx_at_2s),
             t_99pct_s: self.t_99,
-            front_master_fraction: [
+            front_master_fraction: done.then_some([
                 self.launch_front_master[0] as f64 / n_l,
                 self.launch_front_master[1] as f64 / n_l,
-            ],
+            ]),
         }
     }
 }
