@@ -8,7 +8,7 @@
 //! config is a fixed point of `effective_config` and has a size estimate; a weights document with
 //! a changed weight and the old content hash is refused; an accepted sweep has at most
 //! `max_cases` cases, each with a valid config. Every target prints its execution count.
-//! `EVTRACTION_FUZZ_CASES` sets the generated cases per target (default 10 000).
+//! `EVTRACTION_FUZZ_CASES` sets the generated cases per target (default 30 000).
 
 use evtraction::config::{parse_override, set_dotted};
 use evtraction::limits;
@@ -37,7 +37,7 @@ fn corpus(kind: &str) -> Vec<(String, String)> {
 }
 
 fn cases() -> u32 {
-    std::env::var("EVTRACTION_FUZZ_CASES").ok().and_then(|s| s.parse().ok()).unwrap_or(10_000)
+    std::env::var("EVTRACTION_FUZZ_CASES").ok().and_then(|s| s.parse().ok()).unwrap_or(30_000)
 }
 
 /// Every dotted key of a table (leaves only).
