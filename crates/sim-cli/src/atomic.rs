@@ -299,8 +299,14 @@ impl Transaction {
         self.files.clear();
         if let Some((name, tmp)) = metrics {
             self.files.push((name.clone(), tmp.clone()));
-            self.check_signal()?;
-            fs::rename(&tmp, self.dir.join(&name)).at(&self.dir.join(&name), "rename into place")?;
+            let target = self.dir.join(&name);
+            let r =
+                self.check_signal().and_then(|()| fs::rename(&tmp, &target).at(&target, "rename into place"));
+            if let Err(e) = r {
+                // No marker that says complete without its metrics.
+                let _ = fs::remove_file(&marker_path);
+                return Err(e);
+            }
             self.files.clear();
         }
         #[cfg(unix)]
