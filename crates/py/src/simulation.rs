@@ -63,7 +63,9 @@ impl Simulation {
         Ok(Self { core: Stepped::new(guarded(py, r)?), log: EventLog::default(), weights })
     }
 
-    /// Advances ``n`` control periods (default 1). Long batches run without the GIL.
+    /// Advances ``n`` control periods (default 1), never past ``steps_total``: a request beyond
+    /// the end is clamped to the steps left (``step_index`` tells how far it got), and at the end
+    /// nothing is stepped. Long batches run without the GIL.
     ///
     /// Raises ``DivergenceError`` if the plant diverges (the state is then the diverged one).
     #[pyo3(signature = (n=1))]
@@ -71,7 +73,7 @@ impl Simulation {
         let k0 = self.core.sim.step_index();
         let r = self.core.advance(py, n);
         self.log.push_n(Event::Step, self.core.sim.step_index() - k0);
-        r
+        r.map(|_| ())
     }
 
     /// Steps to the end of the scenario (``scenario.t_end_s``); does nothing if already there.

@@ -48,7 +48,7 @@ pub(crate) fn _sweep_file(
     let text = toml::to_string(&t)
         .map_err(|e| config_error(py, None, format!("sweep cannot be written as TOML: {e}")))?;
     let r =
-        catch_unwind(AssertUnwindSafe(|| SweepFile::from_toml(&text).and_then(|f| f.cases()).map(|_| ())));
+        catch_unwind(AssertUnwindSafe(|| SweepFile::from_toml(&text).and_then(|f| f.validate()).map(|_| ())));
     guarded(py, r)?;
     Ok(text)
 }
@@ -59,7 +59,7 @@ pub(crate) fn _sweep_file(
 pub(crate) fn _sweep_plan<'py>(py: Python<'py>, text: &str) -> PyResult<Bound<'py, PyDict>> {
     let r = catch_unwind(AssertUnwindSafe(|| {
         let f = SweepFile::from_toml(text)?;
-        let cases = f.cases()?;
+        let cases = f.validate()?;
         Ok((f, cases))
     }));
     let (f, cases) = guarded(py, r)?;

@@ -50,13 +50,17 @@ impl VehicleSimulation {
         Ok(Self { core: Stepped::new(guarded(py, r)?), log: EventLog::default() })
     }
 
-    /// Advances ``n`` control periods (default 1); long batches run without the GIL.
+    /// Advances ``n`` control periods (default 1), never past ``steps_total``: a request beyond
+    /// the end is clamped to the steps left (``step_index`` tells how far it got), and at the end
+    /// nothing is stepped. Long batches run without the GIL.
+    ///
+    /// Raises ``DivergenceError`` if the plant diverges (the state is then the diverged one).
     #[pyo3(signature = (n=1))]
     fn step(&mut self, py: Python<'_>, n: u64) -> PyResult<()> {
         let k0 = self.core.sim.step_index();
         let r = self.core.advance(py, n);
         self.log.push_n(Event::Step, self.core.sim.step_index() - k0);
-        r
+        r.map(|_| ())
     }
 
     /// Steers δ [rad] (front-axle reference angle, ISO: positive = left) from the next step on;

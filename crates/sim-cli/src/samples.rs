@@ -24,6 +24,7 @@
 //! (common random numbers), so grid cases are compared on the same perturbations.
 
 use crate::error::{EngineError, Result, config_err};
+use crate::limits;
 use crate::scenario;
 use crate::sweep::{SweepRow, SweepSpec};
 use rayon::prelude::*;
@@ -199,6 +200,31 @@ impl SweepFile {
     /// Whether the sweep has no case (never: an empty grid is one case).
     pub fn is_empty(&self) -> bool {
         self.len() == 0
+    }
+
+    /// Validates the whole sweep before any case runs and returns every case: the grid as
+    /// [`SweepSpec::validate`] does, the total count (grid cases × draws) within
+    /// [`limits::Limits::max_cases`], and each drawn case's config valid and within the step and
+    /// trace limits (the offending draw named). Shells call this once, up front; workers that
+    /// re-expand a checked file call [`Self::cases`].
+    pub fn validate(&self) -> Result<Vec<Case>> {
+        let spec = &self.spec;
+        let draws = self.samples.as_ref().map_or(1, |s| s.n as u128);
+        limits::check_cases(spec.case_count().saturating_mul(draws), &spec.limits)?;
+        spec.validate()?;
+        let cases = self.cases()?;
+        if self.samples.is_some() {
+            for c in &cases {
+                let named = |e: EngineError| {
+                    let vals: Vec<String> = c.overrides.iter().map(|(k, v)| format!("{k} = {v}")).collect();
+                    let field = e.field().map_or_else(|| "samples".to_string(), |f| format!("samples.{f}"));
+                    config_err(&field, format!("case {} ({}): {e}", c.index, vals.join(", ")))
+                };
+                scenario::effective_config(&spec.scenario, &spec.base, &c.overrides).map_err(named)?;
+                limits::check(&spec.scenario, &spec.base, &c.overrides, &spec.limits).map_err(named)?;
+            }
+        }
+        Ok(cases)
     }
 
     /// Every case, in index order. Validates the base config (one clear error for a typo) and,
