@@ -1,5 +1,6 @@
-//! The four full-length runs the project ships, pinned: their trace digests (full 64 hex) and
-//! every number of their `metrics.json`, bit for bit, against `tests/golden/*.metrics.json`.
+//! The four full-length runs the project ships, pinned: under the `reference` integrator their
+//! trace digests (full 64 hex) and every number of their `metrics.json`, bit for bit, against
+//! `tests/golden/*.metrics.json`; under the default `fast` integrator their digests.
 //!
 //! A change that moves a digest says why in its commit. The metrics files were written by
 //! `sim-cli` before the architecture rework; the metrics must never move with a refactoring
@@ -7,10 +8,11 @@
 //! once, with a reason, and is pinned by [`DIGESTS`]).
 
 use evtraction::config::{ControllerKind, SpeedSource, Test1Config};
+use evtraction::integrator::{IntegratorConfig, Scheme};
 use evtraction::test1;
 use serde_json::Value;
 
-/// (name, sha256 of the full trace byte stream).
+/// `reference` integrator (the v1.1 scheme): (name, sha256 of the full trace byte stream).
 const DIGESTS: [(&str, &str); 4] = [
     ("test1_paper", "49798fdd72e658c36b5e8545d7c217ac7b21df44dc7d906d1548b2c683fc3726"),
     ("test1_dtc_encoder", "0eddcfac3d1cb4d96ba6e3574941bf75478c080d9bb091f21b28288c58b66ff9"),
@@ -18,11 +20,25 @@ const DIGESTS: [(&str, &str); 4] = [
     ("test2_hs", "1821705027c371f433999656b5892f0e1d796040eb766d1a2af3b7bcec195fdb"),
 ];
 
-fn pinned(name: &str) -> &'static str {
-    DIGESTS.iter().find(|(n, _)| *n == name).map(|(_, d)| *d).expect("pinned name")
+/// `fast` integrator (the default): (name, sha256 of the full trace byte stream). Its metrics are
+/// held to the spec's tolerances of `reference` in `tests/integrator.rs`.
+pub(crate) const DIGESTS_FAST: [(&str, &str); 4] = [
+    ("test1_paper", "FAST_T1P"),
+    ("test1_dtc_encoder", "FAST_T1D"),
+    ("test2_paper", "FAST_T2P"),
+    ("test2_hs", "FAST_T2H"),
+];
+
+fn pinned(name: &str, scheme: Scheme) -> &'static str {
+    let table = match scheme {
+        Scheme::Reference => &DIGESTS,
+        Scheme::Fast => &DIGESTS_FAST,
+    };
+    table.iter().find(|(n, _)| *n == name).map(|(_, d)| *d).expect("pinned name")
 }
 
-fn golden(name: &str) -> Value {
+/// The golden metrics of `name` (written by the `reference` integrator).
+pub(crate) fn golden(name: &str) -> Value {
     let path = format!("{}/golden/{name}.metrics.json", env!("CARGO_MANIFEST_DIR"));
     let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
     serde_json::from_str(&text).expect("golden metrics parse")
@@ -61,32 +77,57 @@ fn check(name: &str, metrics: &impl serde::Serialize, digest: &str) {
     let mut out = Vec::new();
     diff(name, &got, &golden(name), &mut out);
     assert!(out.is_empty(), "metrics moved:\n{}", out.join("\n"));
-    assert_eq!(digest, pinned(name), "{name}: trace digest moved");
+    assert_eq!(digest, pinned(name, Scheme::Reference), "{name}: trace digest moved");
+}
+
+/// The paper configuration of Test 1 under `integrator`.
+pub(crate) fn test1_paper(integrator: IntegratorConfig) -> Test1Config {
+    Test1Config { integrator, ..Test1Config::default() }
+}
+
+/// Test 1 with conventional DTC and the encoder under `integrator`.
+pub(crate) fn test1_dtc_encoder(integrator: IntegratorConfig) -> Test1Config {
+    let mut c = test1_paper(integrator);
+    c.control.controller = ControllerKind::Dtc;
+    c.control.speed_source = SpeedSource::Encoder;
+    c
 }
 
 #[test]
 fn test1_paper_configuration_is_pinned() {
-    let (m, _) = test1::run(Test1Config::default()).unwrap();
+    let (m, _) = test1::run(test1_paper(IntegratorConfig::reference())).unwrap();
     check("test1_paper", &m, &m.trace_sha256);
 }
 
 #[test]
 fn test1_dtc_encoder_is_pinned() {
-    let mut c = Test1Config::default();
-    c.control.controller = ControllerKind::Dtc;
-    c.control.speed_source = SpeedSource::Encoder;
-    let (m, _) = test1::run(c).unwrap();
+    let (m, _) = test1::run(test1_dtc_encoder(IntegratorConfig::reference())).unwrap();
     check("test1_dtc_encoder", &m, &m.trace_sha256);
 }
 
 #[test]
 fn test2_paper_is_pinned() {
-    let (m, _) = crate::test2::paper();
+    let (m, _) = crate::test2::paper_reference();
     check("test2_paper", m, &m.trace_sha256);
 }
 
 #[test]
 fn test2_hs_is_pinned() {
-    let (m, _) = crate::test2::hs();
+    let (m, _) = crate::test2::hs_reference();
     check("test2_hs", m, &m.trace_sha256);
+}
+
+#[test]
+fn the_default_scheme_is_fast_and_its_digests_are_pinned() {
+    assert_eq!(Test1Config::default().integrator.scheme, Scheme::Fast);
+    let fast = IntegratorConfig::default();
+    let (a, _) = test1::run(test1_paper(fast)).unwrap();
+    let (b, _) = test1::run(test1_dtc_encoder(fast)).unwrap();
+    let (c, _) = crate::test2::paper();
+    let (d, _) = crate::test2::hs();
+    let got = [&a.trace_sha256, &b.trace_sha256, &c.trace_sha256, &d.trace_sha256];
+    for ((name, _), g) in DIGESTS_FAST.iter().zip(got) {
+        assert_eq!(g.as_str(), pinned(name, Scheme::Fast), "{name}: fast-scheme digest moved");
+        assert_ne!(g.as_str(), pinned(name, Scheme::Reference), "{name}: fast = reference?");
+    }
 }

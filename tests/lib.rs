@@ -3,6 +3,7 @@
 
 mod digests;
 mod dtnc;
+mod integrator;
 mod open_loop_reference;
 mod precision;
 mod robustness;

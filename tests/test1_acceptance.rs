@@ -77,6 +77,7 @@ fn golden_digest_of_a_short_run() {
     cfg.scenario.t_end_s = 0.02;
     cfg.scenario.window_pre_s = [0.0, 0.01];
     cfg.scenario.window_post_s = [0.01, 0.02];
+    cfg.integrator = evtraction::integrator::IntegratorConfig::reference();
     let (m, _) = test1::run(cfg).unwrap();
     assert_eq!(m.trace_sha256, GOLDEN_SHORT, "golden digest moved");
 }

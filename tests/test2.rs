@@ -3,6 +3,7 @@
 
 use dtc::pair::{MasterRule, PairDrive, PairInputs, PairSettings, PairSpeedSource};
 use evtraction::config::{ObserverConfig, SpeedSource};
+use evtraction::integrator::IntegratorConfig;
 use evtraction::test2::vehicle::scenario::sanity as sv;
 use evtraction::test2::{self, Test2Config, Test2Metrics, Variant};
 use pmsm::{AlphaBeta, Machine, MachineState, MechParams, MotorParams, rk4_step};
@@ -12,11 +13,34 @@ type Run = (Test2Metrics, evtraction::trace::Trace);
 
 /// A full 24 s run of a variant with a speed source (the expensive part), once per test binary.
 fn cached(cell: &'static OnceLock<Run>, variant: Variant, source: SpeedSource) -> &'static Run {
+    cached_with(cell, variant, source, IntegratorConfig::test2_default())
+}
+
+/// [`cached`] with the integration scheme given.
+fn cached_with(
+    cell: &'static OnceLock<Run>,
+    variant: Variant,
+    source: SpeedSource,
+    integrator: IntegratorConfig,
+) -> &'static Run {
     cell.get_or_init(|| {
         let mut cfg = Test2Config::preset(variant);
         cfg.control.speed_source = source;
+        cfg.integrator = integrator;
         test2::run(cfg).expect("test2 runs")
     })
+}
+
+/// `test2.paper`, sensorless, `reference` integrator (the pinned digest and golden).
+pub(crate) fn paper_reference() -> &'static Run {
+    static RUN: OnceLock<Run> = OnceLock::new();
+    cached_with(&RUN, Variant::Paper, SpeedSource::Mras, IntegratorConfig::reference())
+}
+
+/// `test2.hs`, sensorless, `reference` integrator (the pinned digest and golden).
+pub(crate) fn hs_reference() -> &'static Run {
+    static RUN: OnceLock<Run> = OnceLock::new();
+    cached_with(&RUN, Variant::Hs, SpeedSource::Mras, IntegratorConfig::reference())
 }
 
 /// `test2.paper`, sensorless (the default).

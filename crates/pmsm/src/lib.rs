@@ -29,4 +29,4 @@ pub use math::Real;
 pub use numerics::ode::{OdeState, rk4_step, rk4_step_from_k1};
 pub use numerics::validate::ParamError;
 pub use params::{MechParams, MotorModel, MotorParams};
-pub use plant::{Machine, MachineOutputs, MachineState};
+pub use plant::{Machine, MachineOutputs, MachineState, SMALL_ANGLE_MAX_RAD, rotate_back, small_sin_cos};

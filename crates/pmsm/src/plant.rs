@@ -147,19 +147,87 @@ impl Machine {
     /// Outputs of a state: everything a controller or logger samples.
     #[inline]
     pub fn outputs(&self, x: &MachineState) -> MachineOutputs {
+        self.outputs_and_angle(x).0
+    }
+
+    /// [`Self::outputs`] and the (sin θ_e, cos θ_e) they were rotated with, for the period's
+    /// angle-addition plant step ([`Self::substep_rotating`]): one sin/cos per period.
+    #[inline]
+    pub fn outputs_and_angle(&self, x: &MachineState) -> (MachineOutputs, (f64, f64)) {
         let p = self.motor.p();
         let theta_elec = wrap_2pi(p * x.theta_mech);
         let (s, c) = Real::sin_cos(theta_elec);
         let i_dq = self.current_dq(x.psi);
-        MachineOutputs {
+        let o = MachineOutputs {
             i_dq,
             i_ab: i_dq.to_alpha_beta(s, c),
             psi_ab: x.psi.to_alpha_beta(s, c),
             torque: self.torque(x.psi),
             theta_elec,
             speed_mech: x.speed_mech,
+        };
+        (o, (s, c))
+    }
+
+    /// Derivative of a state whose `theta_mech` is the angle **travelled since the period start**
+    /// δθ_m [rad], the voltage given in the rotor frame of the period start v_dq,k [V] (module docs
+    /// of [`Self::substep_rotating`]).
+    #[inline(always)]
+    fn derivative_rotating(&self, x: &MachineState, v_dq0: Dq<f64>, load_torque: f64) -> MachineState {
+        let p = self.motor.p();
+        let v = rotate_back(v_dq0, p * x.theta_mech);
+        let d_psi = self.flux_derivative(x.psi, v, p * x.speed_mech);
+        let te = self.torque(x.psi);
+        MachineState {
+            psi: d_psi,
+            speed_mech: self.acceleration(te, load_torque, x.speed_mech),
+            theta_mech: x.speed_mech,
         }
     }
+
+    /// One RK4 sub-step of the `fast` integration scheme (spec motor-control Decision "Plant
+    /// integration (v1.2)"): the same model as [`Self::derivative`], but every stage's rotor-frame
+    /// voltage is the period-start one v_dq,k = R(−θ_e,k) v_αβ rotated by the small angle
+    /// φ = p·δθ_m travelled since the period start, R(−φ) v_dq,k, with (sin φ, cos φ) from
+    /// [`small_sin_cos`] (angle addition: sin(θ_k + φ) = sin θ_k cos φ + cos θ_k sin φ). `x.theta_mech`
+    /// holds δθ_m (0 at the period start); add it to θ_m,k at the period end. `v_dq0` comes from
+    /// [`Self::period_voltage`].
+    #[inline]
+    pub fn substep_rotating(&self, x: &MachineState, v_dq0: Dq<f64>, load_torque: f64, h: f64) -> MachineState {
+        crate::rk4_step(x, 0.0, h, |_, s| self.derivative_rotating(s, v_dq0, load_torque))
+    }
+
+    /// The held stationary-frame voltage in the rotor frame of the period start, v_dq,k [V], from the
+    /// period's (sin θ_e,k, cos θ_e,k) (see [`Self::outputs_and_angle`]).
+    #[inline]
+    pub fn period_voltage(&self, v_ab: AlphaBeta<f64>, sc: (f64, f64)) -> Dq<f64> {
+        v_ab.to_dq(sc.0, sc.1)
+    }
+}
+
+/// R(−φ) x: the rotor-frame vector `x` of angle θ expressed in the frame of θ + φ [any unit].
+#[inline(always)]
+pub fn rotate_back(x: Dq<f64>, phi: f64) -> Dq<f64> {
+    let (s, c) = small_sin_cos(phi);
+    Dq::new(x.d * c + x.q * s, -x.d * s + x.q * c)
+}
+
+/// Largest |φ| [rad] for which [`small_sin_cos`] uses its polynomials (beyond it: the gateway).
+pub const SMALL_ANGLE_MAX_RAD: f64 = 0.125;
+
+/// (sin φ, cos φ) of a small angle φ [rad] for rotations by angle addition: Taylor polynomials to
+/// φ⁹/9! and φ¹⁰/10! evaluated by Horner in a fixed order (plain IEEE-754 arithmetic, no FMA), for
+/// |φ| ≤ [`SMALL_ANGLE_MAX_RAD`], where the first neglected terms are below 2.1·10⁻¹⁸ and
+/// 2.4·10⁻¹⁹ (≈ 0.02 ulp of the results); larger |φ| go to the project's sin/cos.
+#[inline(always)]
+pub fn small_sin_cos(phi: f64) -> (f64, f64) {
+    if phi.abs() > SMALL_ANGLE_MAX_RAD {
+        return Real::sin_cos(phi);
+    }
+    let z = phi * phi;
+    let s = phi * (1.0 - z * (1.0 / 6.0 - z * (1.0 / 120.0 - z * (1.0 / 5040.0 - z * (1.0 / 362_880.0)))));
+    let c = 1.0 - z * (0.5 - z * (1.0 / 24.0 - z * (1.0 / 720.0 - z * (1.0 / 40_320.0 - z * (1.0 / 3_628_800.0)))));
+    (s, c)
 }
 
 /// Sampled outputs of one machine.
@@ -216,6 +284,40 @@ mod tests {
         let dw = (w(1.0) - w(-1.0)) / (2.0 * dt);
         let rhs = m.dc_link_power_w(v, i) - m.copper_loss_w(i) - m.torque(x.psi) * x.speed_mech;
         assert!((dw - rhs).abs() < 1e-6 * rhs.abs().max(1.0), "{dw} vs {rhs}");
+    }
+
+    #[test]
+    fn small_sin_cos_is_within_an_ulp_of_libm_and_rotating_substep_matches_reference() {
+        let mut worst = 0.0f64;
+        for k in -2000..=2000 {
+            let phi = k as f64 * (SMALL_ANGLE_MAX_RAD / 2000.0);
+            let (s, c) = small_sin_cos(phi);
+            let (s0, c0) = Real::sin_cos(phi);
+            let ulp = |x: f64| f64::from_bits(x.abs().to_bits() + 1) - x.abs();
+            worst = worst.max((s - s0).abs() / ulp(s0).max(f64::MIN_POSITIVE)).max((c - c0).abs() / ulp(c0));
+        }
+        assert!(worst <= 1.0, "{worst} ulp");
+        // Angle addition against the stage's own sin/cos: the same trajectory to rounding.
+        let m = m();
+        let x0 = MachineState { psi: m.flux_dq(Dq::new(-20.0, 60.0)), speed_mech: 380.0, theta_mech: 1.3 };
+        let v = AlphaBeta::new(180.0, -120.0);
+        let h = 5e-6;
+        let mut a = x0;
+        for _ in 0..4 {
+            a = rk4_step(&a, 0.0, h, |_, s| m.derivative(s, v, 2.0));
+        }
+        let (_, sc) = m.outputs_and_angle(&x0);
+        // θ_e,k wrapped for the sample; the reference rotates with the unwrapped p·θ_m: same angle.
+        let v0 = m.period_voltage(v, sc);
+        let mut b = MachineState { theta_mech: 0.0, ..x0 };
+        for _ in 0..4 {
+            b = m.substep_rotating(&b, v0, 2.0, h);
+        }
+        let ia = m.current_dq(a.psi);
+        let ib = m.current_dq(b.psi);
+        assert!((ia.d - ib.d).abs() < 1e-9 && (ia.q - ib.q).abs() < 1e-9, "{ia:?} {ib:?}");
+        assert!((a.speed_mech - b.speed_mech).abs() < 1e-12);
+        assert!((a.theta_mech - (x0.theta_mech + b.theta_mech)).abs() < 1e-14);
     }
 
     #[test]

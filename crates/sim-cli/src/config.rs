@@ -171,7 +171,8 @@ pub struct ControlConfig {
     pub dtnc_model: DtncModel,
     /// Control period T_s [s], 0 < T_s ≤ 1e-3. Default 20e-6.
     pub control_period_s: f64,
-    /// RK4 sub-steps per control period N_sub. Default 4.
+    /// RK4 sub-steps per control period N_sub of the `reference` integrator (`[integrator]`; the
+    /// `fast` scheme takes `integrator.n_sub`). Default 4.
     pub n_sub: u32,
     /// Speed loop every N_ω control periods. Default 5.
     pub speed_divider: u32,
@@ -318,6 +319,8 @@ pub struct Test1Config {
     pub sensors: SensorConfig,
     /// Output decimation.
     pub output: OutputConfig,
+    /// Plant integration scheme (`fast` default, `reference` = v1.1; [`crate::integrator`]).
+    pub integrator: crate::integrator::IntegratorConfig,
 }
 
 /// Checks a value is finite and > 0.
@@ -376,6 +379,7 @@ impl Test1Config {
         self.mechanics.validate()?;
         self.inverter.validate()?;
         self.control.validate()?;
+        self.integrator.validate_fields()?;
         let s = &self.scenario;
         positive("scenario.t_end_s", s.t_end_s)?;
         if s.t_end_s > 1000.0 {

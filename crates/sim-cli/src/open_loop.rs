@@ -24,6 +24,11 @@ pub struct OpenLoopConfig {
     pub dt_s: f64,
     /// Plant integration step h [s] (the plant's own; rows need not be multiples). Default 5e-6.
     pub h_s: f64,
+    /// Integration scheme ([`crate::integrator`]). `reference` integrates with steps ≤ `h_s`;
+    /// `fast` with steps ≤ [`FAST_PERIOD_S`] / `integrator.n_sub` (the `fast` scheme's sub-step at
+    /// the 20 µs control period: 5 µs by default, 10 µs with Test 2's `n_sub = 2`). The voltage
+    /// is constant in the rotor frame, so there is no rotation to take by angle addition.
+    pub integrator: crate::integrator::IntegratorConfig,
 }
 
 impl Default for OpenLoopConfig {
@@ -36,9 +41,13 @@ impl Default for OpenLoopConfig {
             t_end_s: 5e-3,
             dt_s: 50e-6,
             h_s: 5e-6,
+            integrator: crate::integrator::IntegratorConfig::default(),
         }
     }
 }
+
+/// Control period whose `integrator.n_sub`-th part bounds the `fast` scheme's open-loop step [s].
+pub const FAST_PERIOD_S: f64 = 20e-6;
 
 /// Rows (t [s], i_d [A], i_q [A], T_e [N·m]).
 pub type OpenLoopRows = Vec<[f64; 4]>;
@@ -64,6 +73,7 @@ impl OpenLoopConfig {
         positive("t_end_s", self.t_end_s)?;
         positive("dt_s", self.dt_s)?;
         positive("h_s", self.h_s)?;
+        self.integrator.validate_fields()?;
         if self.t_end_s / self.dt_s > 1e7 {
             return Err(config_err("dt_s", "more than 1e7 output rows"));
         }
@@ -78,7 +88,11 @@ pub fn run(cfg: &OpenLoopConfig) -> Result<OpenLoopRows> {
     let w_e = cfg.motor.p() * cfg.speed_mech_rad_s;
     let v = Dq::new(cfg.vd_v, cfg.vq_v);
     let n_rows = (cfg.t_end_s / cfg.dt_s + 1e-9) as u64 + 1;
-    let sub = ((cfg.dt_s / cfg.h_s) - 1e-9).ceil().max(1.0) as u64;
+    let h_max = match cfg.integrator.scheme {
+        crate::integrator::Scheme::Reference => cfg.h_s,
+        crate::integrator::Scheme::Fast => FAST_PERIOD_S / cfg.integrator.n_sub as f64,
+    };
+    let sub = ((cfg.dt_s / h_max) - 1e-9).ceil().max(1.0) as u64;
     let h = cfg.dt_s / sub as f64;
     let mut psi = Dq::new(cfg.motor.flux_pm_wb, 0.0);
     let mut rows = Vec::with_capacity(n_rows as usize);

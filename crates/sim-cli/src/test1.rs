@@ -6,6 +6,7 @@
 
 use crate::config::{ControllerKind, Precision, SpeedSource, Test1Config};
 use crate::error::{EngineError, Result};
+use crate::integrator::Scheme;
 use crate::metrics::{ObserverAcc, SpeedTracker, WindowAcc};
 use crate::noise::Gaussian;
 use crate::precision::{ControlLink, HostF32};
@@ -149,7 +150,7 @@ impl Test1Sim {
             }
         };
         let ts = c.control_period_s;
-        let h = ts / c.n_sub as f64;
+        let h = ts / cfg.integrator.substeps(c.n_sub) as f64;
         let s = &cfg.scenario;
         let ramp_end = ramp_end_time(&s.profile, s.speed_ref_rad_s);
         let mras = Mras::new(cfg.observer.params(&model_params, ts, pmsm::math::wrap_2pi(theta_e0)))?;
@@ -248,7 +249,7 @@ impl Test1Sim {
     pub fn step(&mut self) -> Result<()> {
         let k = self.k;
         let t = k as f64 * self.ts;
-        let o = self.machine.outputs(&self.x);
+        let (o, sc) = self.machine.outputs_and_angle(&self.x);
         let (speed_ref, accel_ref) = self.speed_ref_at(t);
         // 1. Sample i(k), with the optional seeded sensor noise on phases a and b (i_c = −i_a − i_b).
         let sigma = self.cfg.sensors.current_noise_std_a;
@@ -365,8 +366,20 @@ impl Test1Sim {
             }
         }
         // Plant: N_sub RK4 sub-steps with the voltage held (ZOH), load sampled per sub-step.
-        let n_sub = self.cfg.control.n_sub as u64;
+        let n_sub = self.cfg.integrator.substeps(self.cfg.control.n_sub) as u64;
         let m = self.machine;
+        if duties.is_none() && self.cfg.integrator.scheme == Scheme::Fast {
+            // `fast`: the sample's sin/cos of θ_e,k, every stage rotated by angle addition.
+            let v0 = m.period_voltage(v, sc);
+            let theta0 = self.x.theta_mech;
+            let mut local = MachineState { theta_mech: 0.0, ..self.x };
+            for j in 0..n_sub {
+                local = m.substep_rotating(&local, v0, load, self.h);
+                self.x = MachineState { theta_mech: theta0 + local.theta_mech, ..local };
+                self.on_substep((k * n_sub + j + 1) as f64 * self.h);
+            }
+            return self.end_step(s_now, v);
+        }
         for j in 0..n_sub {
             let n = k * n_sub + j;
             let t0 = n as f64 * self.h;
@@ -379,6 +392,11 @@ impl Test1Sim {
             let t1 = (n + 1) as f64 * self.h;
             self.on_substep(t1);
         }
+        self.end_step(s_now, v)
+    }
+
+    /// Closes a control period: the applied state and voltage become the previous ones.
+    fn end_step(&mut self, s_now: SwitchState, v: AlphaBeta<f64>) -> Result<()> {
         self.s_prev = s_now;
         self.v_prev = v;
         self.k += 1;

@@ -162,6 +162,9 @@ pub struct Test2Config {
     pub scenario: Test2Scenario,
     /// Output decimation.
     pub output: Test2Output,
+    /// Plant integration scheme (`fast` default: multirate vehicle step; `reference` = v1.1,
+    /// the whole coupled state on h; [`crate::integrator`]).
+    pub integrator: crate::integrator::IntegratorConfig,
 }
 
 impl Default for Test2Config {
@@ -187,6 +190,7 @@ impl Default for Test2Config {
             vehicle: p,
             scenario: Test2Scenario::default(),
             output: Test2Output::default(),
+            integrator: crate::integrator::IntegratorConfig::test2_default(),
         }
     }
 }
@@ -245,6 +249,7 @@ impl Test2Config {
         self.motor.validate()?;
         self.inverter.validate()?;
         self.control.validate()?;
+        self.integrator.validate(self.control.control_period_s)?;
         if self.control.precision != crate::config::Precision::F64 {
             return Err(config_err("control.precision", "Test 2 runs its controllers in f64 only"));
         }

@@ -22,12 +22,14 @@
 //! Rooms: `config` ([`Test2Config`] and its validation), `coupled` (the coupled ODE
 //! [`coupled_rhs`] and its RK4 step), `signals` (the trace schema [`SIGNALS`] and the row builder
 //! [`Test2Row`]), `metrics` ([`Test2Metrics`] and their accumulators), `swing` (the swing-mode
-//! frequency and growth of each pair), `sim` ([`Test2Sim`]: the
-//! control step and its recorder).
+//! frequency and growth of each pair), `multirate` (the `fast` scheme's vehicle step H with the
+//! machines sub-stepped inside, [`crate::integrator`]), `sim` ([`Test2Sim`]: the control step and
+//! its recorder).
 
 mod config;
 mod coupled;
 mod metrics;
+mod multirate;
 mod signals;
 mod sim;
 mod swing;

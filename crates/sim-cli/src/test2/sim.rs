@@ -3,11 +3,13 @@
 
 use super::config::{InitialMaster, Test2Config};
 use super::coupled::{CoupledState, MotorElectrical, coupled_derivative, coupled_rhs_with, rk4_coupled};
+use super::multirate::{Window, motors_period};
 use super::metrics::{EnergyMetrics, InverterMetrics, StepSample, Test2Acc, Test2Metrics};
 use super::signals::{N_COLS, SIGNALS, Sample};
 use super::swing;
 use crate::config::SpeedSource;
 use crate::error::{EngineError, Result, config_err};
+use crate::integrator::Scheme;
 use crate::trace::Trace;
 use dtc::DriveSettings;
 use dtc::pair::{PairDrive, PairInputs, PairOutput, PairSettings, PairSpeedSource};
@@ -38,6 +40,8 @@ pub struct Test2Sim {
     speed_override: Option<f64>,
     i_limit: f64,
     acc: Test2Acc,
+    /// `fast` scheme: the vehicle step in progress ([`super::multirate`]).
+    window: Window,
 }
 
 /// Index of the front motor of inverter `side` (0 = A, 1 = B) in wheel order.
@@ -129,14 +133,15 @@ impl Test2Sim {
             k: 0,
             n_end,
             ts,
-            h: ts / c.n_sub as f64,
+            h: ts / cfg.integrator.substeps(c.n_sub) as f64,
             step_ns,
-            n_sub: c.n_sub,
+            n_sub: cfg.integrator.substeps(c.n_sub),
             trace: Trace::new(SIGNALS.to_vec(), cfg.output.decimation),
             steer_override: None,
             speed_override: None,
             i_limit: 20.0 * cfg.motor.i_max_a,
             acc: Test2Acc::new(s, n_sec),
+            window: Window::default(),
             cfg,
         })
     }
@@ -197,18 +202,29 @@ impl Test2Sim {
         let v_ref = self.speed_override.unwrap_or_else(|| self.sc.speed_ref(k, self.step_ns));
         let refs = vehicle::side_refs(p, v_ref, delta, self.sc.ed_mode);
         let motor_ref = [g * refs.right, g * refs.left];
+        // `fast` (multirate): a vehicle step opens with the machines' present torques.
+        let fast = self.cfg.integrator.scheme == Scheme::Fast;
+        if fast && self.window.periods == 0 {
+            self.ctx.set_steering(&vehicle::steering::wheel_angles_for(p, delta));
+            let te: [f64; 4] = core::array::from_fn(|i| m.torque(self.x.motors[i].psi));
+            self.window = Window::open(p, &self.ctx, &self.x.vehicle, &te);
+        }
+        let tau0 = self.window.periods as f64 * self.ts;
+        let wheel_now = if fast { self.window.wheel_speed(tau0) } else { self.x.vehicle.wheel_speed };
         // 2. Sample the machines at t_k.
         let mut i_ab = [AlphaBeta::ZERO; 4];
         let mut psi_ab = [AlphaBeta::ZERO; 4];
         let mut theta_e = [0.0; 4];
         let mut speed = [0.0; 4];
+        let mut sc = [(0.0, 0.0); 4];
         for i in 0..4 {
             let xm = &self.x.motors[i];
             theta_e[i] = wrap_2pi(pp * xm.theta_mech);
             let (s, c) = Real::sin_cos(theta_e[i]);
+            sc[i] = (s, c);
             i_ab[i] = m.current_dq(xm.psi).to_alpha_beta(s, c);
             psi_ab[i] = xm.psi.to_alpha_beta(s, c);
-            speed[i] = p.motor_speed_mech(self.x.vehicle.wheel_speed[i]);
+            speed[i] = p.motor_speed_mech(wheel_now[i]);
         }
         // 3. Both master–slave drives (motor-control §2.3, §3.7).
         let mut outs = [PairOutput::default(); 2];
@@ -224,6 +240,32 @@ impl Test2Sim {
             outs[side] = self.drives[side].update(&inp);
         }
         let v_side = [self.drives[0].voltage(), self.drives[1].voltage()];
+        if fast {
+            // 4'. The machines' period inside the vehicle step; the vehicle at the step's end.
+            let start = CoupledState { motors: self.x.motors, vehicle: self.window.sample_state(tau0) };
+            let te: [f64; 4] = core::array::from_fn(|i| m.torque(start.motors[i].psi));
+            let (n, h) = (self.n_sub, self.h);
+            motors_period(m, p, &mut self.x.motors, &mut self.window, &sc, &v_side, tau0, n, h);
+            let diag = self.window.diag;
+            if self.window.periods >= self.cfg.integrator.vehicle_periods || k + 1 >= self.n_end {
+                self.x.vehicle = self.window.close(p, &self.ctx, self.ts);
+                self.window.periods = 0;
+            }
+            let sample = Sample {
+                t,
+                x: &start,
+                dg: &diag,
+                te: &te,
+                delta,
+                motor_ref: &motor_ref,
+                outs: &outs,
+                i_ab: &i_ab,
+                psi_ab: &psi_ab,
+            };
+            self.record(k, &sample);
+            self.k += 1;
+            return self.check_divergence();
+        }
         self.ctx.set_steering(&vehicle::steering::wheel_angles_for(p, delta));
         // 4. N_sub RK4 sub-steps of the whole coupled state, inputs held (Decision 6); the first
         //    stage's diagnostics and torques are those of the sampled state.

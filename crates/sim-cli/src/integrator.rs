@@ -1,0 +1,142 @@
+//! The plant integration scheme, an engine setting of every scenario (spec motor-control Decision
+//! "Plant integration (v1.2)", vehicle Decision 11): `[integrator] scheme = "reference" | "fast"`.
+//!
+//! * `reference` is the v1.1 scheme: N_sub = `control.n_sub` RK4 sub-steps per control period,
+//!   every RK4 stage rotates the held stationary-frame voltage with its own sin/cos of p·θ_m, and in
+//!   Test 2 the whole coupled motor + vehicle state is advanced on the sub-step h. Its digests are
+//!   pinned in `tests/digests.rs`.
+//! * `fast` (the default) takes one sin/cos of θ_e per control period (the one the controller's
+//!   sample needs anyway) and rotates every RK4 stage's voltage by **angle addition** with the
+//!   small angle φ = p·(θ_m − θ_m,k) travelled since the period start ([`pmsm::small_sin_cos`],
+//!   Taylor polynomials, plain IEEE arithmetic). In Test 2 it is multirate: the wheel, tyre and body
+//!   state moves on its own RK4 step H = `vehicle_periods`·T_s ≤ 1e-4 s with the motors' electrical
+//!   states sub-stepped inside (see `test2::multirate`). `docs/PERFORMANCE.md` holds its accuracy
+//!   study against `reference`; `tests/integrator.rs` pins it.
+
+use crate::error::{Result, config_err};
+use serde::{Deserialize, Serialize};
+
+/// Which plant integrator a scenario runs (module docs).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Scheme {
+    /// One sin/cos per period, rotations by angle addition; Test 2 multirate. Default.
+    #[default]
+    Fast,
+    /// The v1.1 scheme (every stage its own sin/cos, Test 2 fully coupled on h).
+    Reference,
+}
+
+impl Scheme {
+    /// Name as written in TOML.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Fast => "fast",
+            Self::Reference => "reference",
+        }
+    }
+}
+
+/// Largest vehicle step H of the multirate scheme [s] (vehicle Decision 11).
+pub const MAX_VEHICLE_STEP_S: f64 = 1e-4;
+
+/// `[integrator]` of every scenario (Test 1, Test 2, open loop).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct IntegratorConfig {
+    /// `fast` (default) or `reference` (module docs).
+    pub scheme: Scheme,
+    /// `fast` scheme: RK4 sub-steps of the machines per control period. Default 4 in Test 1 and in
+    /// the open loop (h = 5 µs at 20 µs, as `reference`: the angle-addition plant stays within
+    /// 1e-8 A of a converged solution up to Ω = 400 rad/s, where 3 sub-steps reach 1.02e-8 A),
+    /// 2 in Test 2 (h = 10 µs: open-loop current error ≤ 1.2e-9 A on the reference CSV case and
+    /// up to 3.4 times Test 2-HS's motor speed of 68 rad/s, where 1 sub-step reaches 1.6e-8 A);
+    /// `docs/PERFORMANCE.md`. The `reference` scheme takes `control.n_sub` (4).
+    pub n_sub: u32,
+    /// Test 2, `fast` scheme: the vehicle step H in whole control periods, H = n·T_s ≤ 1e-4 s
+    /// (vehicle Decision 11). Default 5 (H = 100 µs at T_s = 20 µs). Ignored by `reference` and by
+    /// the single-motor scenarios.
+    pub vehicle_periods: u32,
+}
+
+impl Default for IntegratorConfig {
+    fn default() -> Self {
+        Self { scheme: Scheme::Fast, n_sub: 4, vehicle_periods: 5 }
+    }
+}
+
+impl IntegratorConfig {
+    /// The `reference` scheme.
+    pub fn reference() -> Self {
+        Self { scheme: Scheme::Reference, ..Self::default() }
+    }
+
+    /// Test 2's default: the `fast` scheme with two machine sub-steps per period.
+    pub fn test2_default() -> Self {
+        Self { n_sub: 2, ..Self::default() }
+    }
+
+    /// RK4 sub-steps per control period in force: `n_sub` (`fast`) or `control_n_sub` (`reference`).
+    pub fn substeps(&self, control_n_sub: u32) -> u32 {
+        match self.scheme {
+            Scheme::Fast => self.n_sub,
+            Scheme::Reference => control_n_sub,
+        }
+    }
+
+    /// Validates the fields alone (single-motor scenarios), naming the field.
+    pub fn validate_fields(&self) -> Result<()> {
+        if self.vehicle_periods == 0 {
+            return Err(config_err("integrator.vehicle_periods", "must be >= 1"));
+        }
+        if !(1..=1000).contains(&self.n_sub) {
+            return Err(config_err("integrator.n_sub", format!("must be in 1..=1000 (got {})", self.n_sub)));
+        }
+        Ok(())
+    }
+
+    /// Validates for Test 2 with the control period `ts` [s] (H ≤ 1e-4 s), naming the field.
+    pub fn validate(&self, ts: f64) -> Result<()> {
+        self.validate_fields()?;
+        let h = self.vehicle_periods as f64 * ts;
+        if self.scheme == Scheme::Fast && h > MAX_VEHICLE_STEP_S * (1.0 + 1e-12) {
+            return Err(config_err(
+                "integrator.vehicle_periods",
+                format!(
+                    "the vehicle step vehicle_periods x control_period_s = {h:e} s must be <= 1e-4 s \
+                     (vehicle Decision 11)"
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_is_fast_with_a_100_us_vehicle_step_and_reference_parses() {
+        let c = IntegratorConfig::default();
+        assert_eq!(c.scheme, Scheme::Fast);
+        assert!(c.validate(20e-6).is_ok());
+        let r: IntegratorConfig = toml::from_str("scheme = \"reference\"").unwrap();
+        assert_eq!(r, IntegratorConfig::reference());
+        assert!(toml::from_str::<IntegratorConfig>("scheme = \"euler\"").is_err());
+        assert!(toml::from_str::<IntegratorConfig>("h_s = 2e-6").is_err());
+        assert_eq!(c.substeps(3), 4);
+        assert_eq!(IntegratorConfig::test2_default().substeps(4), 2);
+        assert_eq!(IntegratorConfig::reference().substeps(4), 4);
+        assert!(IntegratorConfig { n_sub: 0, ..c }.validate_fields().is_err());
+    }
+
+    #[test]
+    fn vehicle_step_above_1e_4_s_is_refused_in_the_fast_scheme_only() {
+        let c = IntegratorConfig { vehicle_periods: 6, ..Default::default() };
+        let e = c.validate(20e-6).unwrap_err().to_string();
+        assert!(e.contains("integrator.vehicle_periods"), "{e}");
+        assert!(IntegratorConfig { scheme: Scheme::Reference, ..c }.validate(20e-6).is_ok());
+        assert!(IntegratorConfig { vehicle_periods: 0, ..c }.validate(20e-6).is_err());
+    }
+}

@@ -1,0 +1,143 @@
+//! The `fast` (multirate) integration of Test 2 (vehicle Decision 11, motor-control Decision
+//! "Plant integration (v1.2)"; [`crate::integrator`]).
+//!
+//! The wheel, tyre and body state ([`vehicle::State`]) moves on its own classical RK4 step
+//! H = M·T_s (M = `integrator.vehicle_periods`, H ≤ 1e-4 s, inside the tyre-slip stability limit of
+//! vehicle §2.4). Inside one vehicle step ("window" [t₀, t₀ + H]):
+//! * at t₀ the vehicle right-hand side is evaluated once with the machines' present air-gap torques
+//!   (this is also the stage whose diagnostics the trace logs for the window); it gives each
+//!   wheel's acceleration α_i;
+//! * the machines see the wheel speed extrapolated linearly, Ω̃_i(t) = Ω_i(t₀) + α_i (t − t₀) (the
+//!   controllers sample it at every control instant, the rotor angle integrates G·Ω̃_i); each
+//!   control period takes N_sub RK4 sub-steps of the four electrical states with one sin/cos per
+//!   machine per period (rotations by angle addition, [`pmsm::rotate_back`]); the sub-steps also
+//!   integrate ∫T_em,i dt with the same RK4 weights;
+//! * at the window end the vehicle takes one RK4 step of H with the wheel torques held at their
+//!   window means G·∫T_em,i dt / H, and the steering held at its t₀ value.
+//!
+//! Energy: the electrical accumulators (∫(3/2)v·i dt, ∫(3/2)R_s|i|² dt) are integrated on the
+//! sub-steps as in `reference`; the vehicle's (drive, slip, drag, rolling, friction, grade) on H with
+//! the mean torque, so E_drive = ∫ΣG T̄_i Ω_i dt. Machine and vehicle exchange ∫T_em G Ω̃ dt and
+//! ∫G T̄ Ω dt, which differ by the correlation of the torque ripple with the speed inside a window;
+//! the balance residual stays below 10⁻⁶ of E_dc (measured in `tests/integrator.rs`).
+
+use super::coupled::MotorElectrical;
+use pmsm::{AlphaBeta, Dq, Machine, OdeState};
+use vehicle::{Diagnostics, Params, RhsContext, State};
+
+/// One machine's electrical state over one control period of the multirate scheme, local to the
+/// period start: flux, angle travelled δθ_m [rad], energies [J] and ∫T_em dt [N·m·s] since then.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct Local {
+    psi: Dq<f64>,
+    dtheta: f64,
+    elec: f64,
+    copper: f64,
+    torque_int: f64,
+}
+
+impl OdeState for Local {
+    #[inline(always)]
+    fn axpy(&self, k: f64, d: &Self) -> Self {
+        Self {
+            psi: Dq::new(self.psi.d + k * d.psi.d, self.psi.q + k * d.psi.q),
+            dtheta: self.dtheta + k * d.dtheta,
+            elec: self.elec + k * d.elec,
+            copper: self.copper + k * d.copper,
+            torque_int: self.torque_int + k * d.torque_int,
+        }
+    }
+}
+
+/// The multirate window in progress: plain data (cloned with the simulation).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(super) struct Window {
+    /// Vehicle state at t₀.
+    pub start: State,
+    /// Wheel accelerations α_i at t₀ [rad/s²].
+    pub accel: [f64; 4],
+    /// Vehicle diagnostics at t₀ (logged for every period of the window).
+    pub diag: Diagnostics,
+    /// Control periods of the window already taken.
+    pub periods: u32,
+    /// ∫T_em,i dt since t₀ [N·m·s].
+    pub torque_int: [f64; 4],
+}
+
+impl Window {
+    /// Opens a window at the vehicle state `v` with the machines' present air-gap torques `te` and
+    /// the steering held in `ctx`.
+    pub fn open(p: &Params, ctx: &RhsContext, v: &State, te: &[f64; 4]) -> Self {
+        let wheel_torque: [f64; 4] = core::array::from_fn(|i| p.wheel_torque_from_motor(te[i]));
+        let (dv, diag) = vehicle::rhs_with(ctx, v, &wheel_torque);
+        Self { start: *v, accel: dv.wheel_speed, diag, periods: 0, torque_int: [0.0; 4] }
+    }
+
+    /// The extrapolated wheel speeds Ω̃_i at `tau` [s] after t₀.
+    #[inline]
+    pub fn wheel_speed(&self, tau: f64) -> [f64; 4] {
+        core::array::from_fn(|i| self.start.wheel_speed[i] + self.accel[i] * tau)
+    }
+
+    /// The vehicle state the period's sample shows: the window-start body and tyre state with the
+    /// extrapolated wheel speeds at `tau` [s].
+    #[inline]
+    pub fn sample_state(&self, tau: f64) -> State {
+        State { wheel_speed: self.wheel_speed(tau), ..self.start }
+    }
+
+    /// Closes the window after its `periods` control periods of `ts` [s]: one vehicle RK4 step of
+    /// H = periods·T_s with the mean wheel torques, steering held in `ctx`.
+    pub fn close(&self, p: &Params, ctx: &RhsContext, ts: f64) -> State {
+        let h = self.periods as f64 * ts;
+        let wheel_torque: [f64; 4] =
+            core::array::from_fn(|i| p.wheel_torque_from_motor(self.torque_int[i] / h));
+        let f = |s: &State| vehicle::derivative_with(ctx, s, &wheel_torque);
+        vehicle::integrate::rk4_step_with(&self.start, h, f)
+    }
+}
+
+/// Advances the four machines over one control period of `n_sub` sub-steps of `h` [s] inside a
+/// window: `sc` the (sin, cos) of each θ_e,k sampled at the period start, `v_side` the two inverter
+/// voltages held, `tau0` the period start after t₀ [s]. Adds ∫T_em dt to `w.torque_int`.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn motors_period(
+    m: &Machine,
+    p: &Params,
+    motors: &mut [MotorElectrical; 4],
+    w: &mut Window,
+    sc: &[(f64, f64); 4],
+    v_side: &[AlphaBeta<f64>; 2],
+    tau0: f64,
+    n_sub: u32,
+    h: f64,
+) {
+    let pp = m.motor.p();
+    for i in 0..4 {
+        let x = &mut motors[i];
+        let v0 = m.period_voltage(v_side[i / 2], sc[i]);
+        let (w0, a) = (w.start.wheel_speed[i], w.accel[i]);
+        let f = |t: f64, s: &Local| {
+            let speed_mech = p.motor_speed_mech(w0 + a * (tau0 + t));
+            let v = pmsm::rotate_back(v0, pp * s.dtheta);
+            let cur = m.current_dq(s.psi);
+            Local {
+                psi: m.flux_derivative(s.psi, v, pp * speed_mech),
+                dtheta: speed_mech,
+                elec: m.dc_link_power_w(v, cur),
+                copper: m.copper_loss_w(cur),
+                torque_int: m.torque(s.psi),
+            }
+        };
+        let mut l = Local { psi: x.psi, ..Local::default() };
+        for j in 0..n_sub {
+            l = pmsm::rk4_step(&l, j as f64 * h, h, f);
+        }
+        x.psi = l.psi;
+        x.theta_mech += l.dtheta;
+        x.elec_energy_j += l.elec;
+        x.copper_energy_j += l.copper;
+        w.torque_int[i] += l.torque_int;
+    }
+    w.periods += 1;
+}
