@@ -23,10 +23,10 @@ const DIGESTS: [(&str, &str); 4] = [
 /// `fast` integrator (the default): (name, sha256 of the full trace byte stream). Its metrics are
 /// held to the spec's tolerances of `reference` in `tests/integrator.rs`.
 pub(crate) const DIGESTS_FAST: [(&str, &str); 4] = [
-    ("test1_paper", "FAST_T1P"),
-    ("test1_dtc_encoder", "FAST_T1D"),
-    ("test2_paper", "FAST_T2P"),
-    ("test2_hs", "FAST_T2H"),
+    ("test1_paper", "359b995b68896397b5f9af10b63eaca5bffc7209a38df025e25207d3c97b9ce8"),
+    ("test1_dtc_encoder", "5c60a691d330c3b64b46ff08167ed1ba03d0be08dc6bcafe45037719e059e2b2"),
+    ("test2_paper", "4daeb9d17f53ddaaa3402c3e71e9cc38983845f915debcadc3fa5aac12e8a3fa"),
+    ("test2_hs", "647e8eeceba75dfd36fd5b88e039398108262e004cd1fc0adc1ade1fba79b5d8"),
 ];
 
 fn pinned(name: &str, scheme: Scheme) -> &'static str {

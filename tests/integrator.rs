@@ -174,23 +174,32 @@ fn test2_table(m: &evtraction::test2::Test2Metrics) -> Vec<(String, f64, f64, bo
 
 /// Checks `fast` against `reference` with vehicle Decision 11's tolerances. The switching of the
 /// hysteresis drives is chaotic: where `reference` itself moves by more than the tolerance under
-/// the spec's own probe (R_s × (1 + 2e-6), motor-control Decision "Plant integration"), the bound
-/// is twice that move (`docs/PERFORMANCE.md` lists which metrics these are and by how much).
+/// the spec's own probe (R_s × (1 ± 2e-6), motor-control Decision "Plant integration"), the bound
+/// is twice the larger move (`docs/PERFORMANCE.md` lists which metrics these are and by how much).
 fn test2_agrees(name: &str, variant: evtraction::test2::Variant, fast: &evtraction::test2::Test2Metrics) {
     let (r, _) = match variant {
         evtraction::test2::Variant::Paper => crate::test2::paper_reference(),
         evtraction::test2::Variant::Hs => crate::test2::hs_reference(),
     };
-    let mut cfg = evtraction::test2::Test2Config::preset(variant);
-    cfg.integrator = IntegratorConfig::reference();
-    cfg.motor.rs_ohm *= 1.0 + 2e-6;
-    let (probe, _) = evtraction::test2::run(cfg).unwrap();
-    let (tf, tr, tp) = (test2_table(fast), test2_table(r), test2_table(&probe));
+    let probe = |k: f64| {
+        let mut cfg = evtraction::test2::Test2Config::preset(variant);
+        cfg.integrator = IntegratorConfig::reference();
+        cfg.motor.rs_ohm *= 1.0 + k;
+        test2_table(&evtraction::test2::run(cfg).unwrap().0)
+    };
+    let (tf, tr, tp, tm) = (test2_table(fast), test2_table(r), probe(2e-6), probe(-2e-6));
     let mut bad = Vec::new();
-    for ((f, r), p) in tf.iter().zip(&tr).zip(&tp) {
+    for (((f, r), p), q) in tf.iter().zip(&tr).zip(&tp).zip(&tm) {
         let d = |x: f64| if f.3 { ((x - r.1) / r.1).abs() } else { (x - r.1).abs() };
-        let bound = f.2.max(2.0 * d(p.1));
-        println!("{name} {:32} fast {:+.2e}  probe {:+.2e}  tolerance {:.1e}  bound {bound:.1e}", f.0, d(f.1), d(p.1), f.2);
+        let spread = d(p.1).max(d(q.1));
+        let bound = f.2.max(2.0 * spread);
+        println!(
+            "{name} {:32} fast {:.2e}  probes {:.2e}  tolerance {:.1e}  bound {bound:.1e}",
+            f.0,
+            d(f.1),
+            spread,
+            f.2
+        );
         if d(f.1) > bound {
             bad.push(format!("{}: {:e} > {bound:e}", f.0, d(f.1)));
         }

@@ -10,6 +10,7 @@ pub mod compare;
 pub mod config;
 pub mod dataset;
 pub mod error;
+pub mod floatfmt;
 pub mod integrator;
 pub mod metrics;
 pub mod models;

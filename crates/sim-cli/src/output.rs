@@ -41,7 +41,7 @@ fn csv_rows(path: &Path, trace: &Trace) -> std::io::Result<()> {
             if c > 0 {
                 line.push(',');
             }
-            line.push_str(&format!("{:e}", col[r]));
+            crate::floatfmt::push_lower_exp(&mut line, col[r]);
         }
         writeln!(f, "{line}")?;
     }
