@@ -33,6 +33,7 @@ digests() {
       i=$((i + 1))
       # shellcheck disable=SC2086
       d=$("$@" "$bin" $r --set integrator.scheme="$s" --out "$OUT/$tag-$i" | sed -n 's/^trace_sha256 //p')
+      [ -n "$d" ] || { echo "no trace_sha256 from: $bin $r (scheme $s)" >&2; return 1; }
       echo "${r%% *} $s $d"
     done
   done
@@ -67,10 +68,12 @@ window_post_s = [0.02, 0.03]
 "control.torque_band_nm" = [0.4, 0.5]
 "integrator.scheme" = ["fast", "reference"]
 EOF
-"$TDIR/release/sim-cli" sweep --config "$OUT/sweep.toml" --threads 1 --out "$OUT/sweep1" >/dev/null
-"$TDIR/release/sim-cli" sweep --config "$OUT/sweep.toml" --threads 2 --out "$OUT/sweep2" >/dev/null
-compare "sweep on 1 vs 2 threads" "$(grep -o '"trace_sha256": *"[0-9a-f]*"' "$OUT/sweep1/sweep.json")" \
-  "$(grep -o '"trace_sha256": *"[0-9a-f]*"' "$OUT/sweep2/sweep.json")"
+"$TDIR/release/sim-cli" sweep --config "$OUT/sweep.toml" --threads 1 --out "$OUT/sweep1" >/dev/null 2>&1
+"$TDIR/release/sim-cli" sweep --config "$OUT/sweep.toml" --threads 2 --out "$OUT/sweep2" >/dev/null 2>&1
+sweep_digests() { grep -o '"trace_sha256": *"[0-9a-f]*"' "$1/sweep.json" | sort -u; }
+s1=$(sweep_digests "$OUT/sweep1")
+[ "$(echo "$s1" | wc -l)" = 4 ] || { echo "sweep: expected 4 distinct digests, got: $s1"; status=1; }
+compare "sweep on 1 vs 2 threads" "$s1" "$(sweep_digests "$OUT/sweep2")"
 
 echo "-- aarch64 under qemu-aarch64"
 have_tools() {

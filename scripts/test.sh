@@ -47,6 +47,9 @@ cargo test --workspace --doc
 step "processor-in-the-loop: firmware on QEMU mps2-an386 vs host f32 (0.05 s Test 1)"
 ./scripts/pil.sh
 
+step "cross-platform sameness: digests x86_64 release = debug = aarch64 (qemu-aarch64), 1 = 2 sweep threads"
+./scripts/cross.sh
+
 if [ -f crates/py/pyproject.toml ]; then
   step "python: venv, wheel, pytest"
   python3 -m venv .venv

@@ -49,10 +49,20 @@ fn open_loop_currents_of_the_fast_scheme_are_within_1e_8_amp_of_the_exact_soluti
     }
     // Our own cases: n_sub = 4 up to Test 1's 400 rad/s and past it, both presets; n_sub = 2 up
     // to Test 2-HS's 68 rad/s and the CSV's 200 rad/s.
-    let cases4: [(f64, f64, f64); 5] =
-        [(0.0, 10.0, 5.0), (50.0, -5.0, 30.0), (400.0, -60.0, 190.0), (-300.0, 40.0, -150.0), (518.0, 0.0, 230.0)];
-    let cases2: [(f64, f64, f64); 5] =
-        [(0.0, 10.0, 5.0), (7.0, -2.0, 12.0), (68.0, -20.0, 60.0), (200.0, -20.0, 80.0), (100.0, -30.0, 120.0)];
+    let cases4: [(f64, f64, f64); 5] = [
+        (0.0, 10.0, 5.0),
+        (50.0, -5.0, 30.0),
+        (400.0, -60.0, 190.0),
+        (-300.0, 40.0, -150.0),
+        (518.0, 0.0, 230.0),
+    ];
+    let cases2: [(f64, f64, f64); 5] = [
+        (0.0, 10.0, 5.0),
+        (7.0, -2.0, 12.0),
+        (68.0, -20.0, 60.0),
+        (200.0, -20.0, 80.0),
+        (100.0, -30.0, 120.0),
+    ];
     for motor in [MotorParams::table1_reproduce(), MotorParams::table1_stated().scaled(1.3, 0.8, 1.2, 0.9)] {
         for (n_sub, cases) in [(4, &cases4[..]), (2, &cases2[..])] {
             for &(w, vd, vq) in cases {
@@ -88,8 +98,15 @@ fn angle_addition_plant_with_held_stationary_voltage_is_within_1e_8_amp_of_a_con
         let mut seed = 12345u64;
         for _ in 0..500 {
             seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            let s = [SwitchState::V1, SwitchState::V2, SwitchState::V3, SwitchState::V4, SwitchState::V5,
-                SwitchState::V6, SwitchState::V0][(seed >> 33) as usize % 7];
+            let s = [
+                SwitchState::V1,
+                SwitchState::V2,
+                SwitchState::V3,
+                SwitchState::V4,
+                SwitchState::V5,
+                SwitchState::V6,
+                SwitchState::V0,
+            ][(seed >> 33) as usize % 7];
             let v: AlphaBeta<f64> = s.voltage(400.0);
             let (_, sc) = m.outputs_and_angle(&fast);
             let v0 = m.period_voltage(v, sc);

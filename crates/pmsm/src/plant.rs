@@ -193,7 +193,13 @@ impl Machine {
     /// holds δθ_m (0 at the period start); add it to θ_m,k at the period end. `v_dq0` comes from
     /// [`Self::period_voltage`].
     #[inline]
-    pub fn substep_rotating(&self, x: &MachineState, v_dq0: Dq<f64>, load_torque: f64, h: f64) -> MachineState {
+    pub fn substep_rotating(
+        &self,
+        x: &MachineState,
+        v_dq0: Dq<f64>,
+        load_torque: f64,
+        h: f64,
+    ) -> MachineState {
         crate::rk4_step(x, 0.0, h, |_, s| self.derivative_rotating(s, v_dq0, load_torque))
     }
 
@@ -226,7 +232,8 @@ pub fn small_sin_cos(phi: f64) -> (f64, f64) {
     }
     let z = phi * phi;
     let s = phi * (1.0 - z * (1.0 / 6.0 - z * (1.0 / 120.0 - z * (1.0 / 5040.0 - z * (1.0 / 362_880.0)))));
-    let c = 1.0 - z * (0.5 - z * (1.0 / 24.0 - z * (1.0 / 720.0 - z * (1.0 / 40_320.0 - z * (1.0 / 3_628_800.0)))));
+    let c = 1.0
+        - z * (0.5 - z * (1.0 / 24.0 - z * (1.0 / 720.0 - z * (1.0 / 40_320.0 - z * (1.0 / 3_628_800.0)))));
     (s, c)
 }
 

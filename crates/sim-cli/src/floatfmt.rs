@@ -46,19 +46,43 @@ pub fn push_lower_exp(out: &mut String, x: f64) {
     }
     let d = &digits[lead..end];
     let e = exp10 + point - 1 - lead as i32;
+    // Lay out "-d.ddde-nnn" in a stack buffer and append it once.
+    let mut o = [0u8; 48];
+    let mut k = 0;
     if neg {
-        out.push('-');
+        o[k] = b'-';
+        k += 1;
     }
-    out.push(d[0] as char);
+    o[k] = d[0];
+    k += 1;
     if d.len() > 1 {
-        out.push('.');
-        for &c in &d[1..] {
-            out.push(c as char);
+        o[k] = b'.';
+        k += 1;
+        o[k..k + d.len() - 1].copy_from_slice(&d[1..]);
+        k += d.len() - 1;
+    }
+    o[k] = b'e';
+    k += 1;
+    if e < 0 {
+        o[k] = b'-';
+        k += 1;
+    }
+    let mut u = e.unsigned_abs();
+    let mut rev = [0u8; 4];
+    let mut r = 0;
+    loop {
+        rev[r] = b'0' + (u % 10) as u8;
+        r += 1;
+        u /= 10;
+        if u == 0 {
+            break;
         }
     }
-    out.push('e');
-    let mut ib = itoa_i32(e);
-    out.push_str(ib.as_str());
+    for j in (0..r).rev() {
+        o[k] = rev[j];
+        k += 1;
+    }
+    out.push_str(core::str::from_utf8(&o[..k]).unwrap_or("NaN"));
 }
 
 fn parse_exp(s: &[u8]) -> i32 {
@@ -69,36 +93,6 @@ fn parse_exp(s: &[u8]) -> i32 {
     };
     let v = s.iter().fold(0i32, |a, &c| a * 10 + (c - b'0') as i32);
     if neg { -v } else { v }
-}
-
-struct SmallInt {
-    buf: [u8; 12],
-    start: usize,
-}
-
-impl SmallInt {
-    fn as_str(&mut self) -> &str {
-        core::str::from_utf8(&self.buf[self.start..]).unwrap_or("0")
-    }
-}
-
-fn itoa_i32(v: i32) -> SmallInt {
-    let mut buf = [0u8; 12];
-    let mut i = buf.len();
-    let mut u = v.unsigned_abs();
-    loop {
-        i -= 1;
-        buf[i] = b'0' + (u % 10) as u8;
-        u /= 10;
-        if u == 0 {
-            break;
-        }
-    }
-    if v < 0 {
-        i -= 1;
-        buf[i] = b'-';
-    }
-    SmallInt { buf, start: i }
 }
 
 #[cfg(test)]

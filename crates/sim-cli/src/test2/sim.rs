@@ -3,8 +3,8 @@
 
 use super::config::{InitialMaster, Test2Config};
 use super::coupled::{CoupledState, MotorElectrical, coupled_derivative, coupled_rhs_with, rk4_coupled};
-use super::multirate::{Window, motors_period};
 use super::metrics::{EnergyMetrics, InverterMetrics, StepSample, Test2Acc, Test2Metrics};
+use super::multirate::{Window, motors_period};
 use super::signals::{N_COLS, SIGNALS, Sample};
 use super::swing;
 use crate::config::SpeedSource;
