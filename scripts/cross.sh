@@ -65,7 +65,7 @@ t_end_s = 0.03
 window_pre_s = [0.01, 0.02]
 window_post_s = [0.02, 0.03]
 [grid]
-"control.torque_band_nm" = [0.4, 0.5]
+"control.controller" = ["dtc", "dtnc"]
 "integrator.scheme" = ["fast", "reference"]
 EOF
 "$TDIR/release/sim-cli" sweep --config "$OUT/sweep.toml" --threads 1 --out "$OUT/sweep1" >/dev/null 2>&1
