@@ -159,7 +159,8 @@ fn test1_windows_of_the_fast_scheme_are_within_the_spec_tolerances_of_reference(
 #[test]
 fn scheme_is_read_from_toml_and_overrides_in_every_scenario() {
     let o = ("integrator.scheme".to_string(), toml::Value::String("reference".into()));
-    let c: evtraction::config::Test1Config = evtraction::config::load_test1("", &[o.clone()]).unwrap();
+    let c: evtraction::config::Test1Config =
+        evtraction::config::load_test1("", std::slice::from_ref(&o)).unwrap();
     assert_eq!(c.integrator.scheme, Scheme::Reference);
     let c = evtraction::test2::load_config("[integrator]\nscheme = \"reference\"\n", &[]).unwrap();
     assert_eq!(c.integrator.scheme, Scheme::Reference);
