@@ -66,6 +66,28 @@ fn plant_period(c: &mut Criterion) {
     });
 }
 
+/// The `fast` scheme's plant period: one sin/cos, 4 sub-steps rotated by angle addition.
+fn plant_period_angle_addition(c: &mut Criterion) {
+    let m = Machine::new(MotorParams::default(), MechParams::default()).unwrap();
+    let mut x = m.initial_state(400.0, 0.0);
+    let v = SwitchState::V2.voltage(400.0);
+    c.bench_function("plant_period_angle_addition (4 RK4 sub-steps, one sin/cos)", |b| {
+        b.iter(|| {
+            let (_, sc) = m.outputs_and_angle(&x);
+            let v0 = m.period_voltage(v, sc);
+            let mut l = pmsm::MachineState { theta_mech: 0.0, ..x };
+            for _ in 0..4 {
+                l = m.substep_rotating(&l, v0, 15.0, 5e-6);
+            }
+            x = pmsm::MachineState { theta_mech: x.theta_mech + l.theta_mech, ..l };
+            if !x.psi.d.is_finite() || x.psi.norm() > 1.0 {
+                x = m.initial_state(400.0, 0.0);
+            }
+            black_box(x)
+        })
+    });
+}
+
 fn controller_parts(c: &mut Criterion) {
     let m = MotorParams::default();
     // DTNC decision: encode + 3-10-10-3 forward + threshold (committed raw network).
@@ -148,6 +170,11 @@ fn whole_test1(c: &mut Criterion) {
     g.bench_function("test1_1s_dtc_encoder", |b| {
         b.iter(|| black_box(evtraction::test1::run(dtc_cfg).unwrap().0))
     });
+    let reference = evtraction::integrator::IntegratorConfig::reference();
+    let ref_cfg = evtraction::config::Test1Config { integrator: reference, ..Default::default() };
+    g.bench_function("test1_1s_paper_dtnc_mras_reference", |b| {
+        b.iter(|| black_box(evtraction::test1::run(ref_cfg).unwrap().0))
+    });
     // One vehicle control period (4 motors, 2 master–slave drives, coupled RK4) and 1 s of Test 2.
     let cfg2 = evtraction::test2::Test2Config::default();
     let mut sim = evtraction::test2::Test2Sim::new(cfg2).unwrap();
@@ -158,6 +185,17 @@ fn whole_test1(c: &mut Criterion) {
                 sim = evtraction::test2::Test2Sim::new(cfg2).unwrap();
             }
             sim.step().unwrap()
+        })
+    });
+    let cfg2r = evtraction::test2::Test2Config { integrator: reference, ..cfg2 };
+    let mut sim_r = evtraction::test2::Test2Sim::new(cfg2r).unwrap();
+    sim_r.step_n(50_000).unwrap();
+    g.bench_function("test2_control_period_reference", |b| {
+        b.iter(|| {
+            if sim_r.step_index() + 1 >= sim_r.steps_total() {
+                sim_r = evtraction::test2::Test2Sim::new(cfg2r).unwrap();
+            }
+            sim_r.step().unwrap()
         })
     });
     // One shared-inverter controller (two MRAS, two flux estimators, master selection, the master's
@@ -186,5 +224,5 @@ fn whole_test1(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group! { name = benches; config = config(); targets = dtc_step, plant_period, controller_parts, whole_test1 }
+criterion_group! { name = benches; config = config(); targets = dtc_step, plant_period, plant_period_angle_addition, controller_parts, whole_test1 }
 criterion_main!(benches);
