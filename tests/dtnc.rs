@@ -22,7 +22,12 @@ fn committed_networks_load_and_record_their_training() {
 #[test]
 fn dataset_is_reproducible_and_matches_the_committed_digest() {
     let spec = DatasetSpec::default();
-    let a = generate(&Test1Config::default(), &spec).unwrap();
+    // The committed network was trained on the data of the `reference` integrator.
+    let base = Test1Config {
+        integrator: evtraction::integrator::IntegratorConfig::reference(),
+        ..Default::default()
+    };
+    let a = generate(&base, &spec).unwrap();
     assert!(a.inputs.len() > 10_000 && a.inputs.len() <= 36 * 2000);
     assert!(a.labels.iter().all(|l| l.iter().all(|v| *v == 0.0 || *v == 1.0)));
     let recorded = doc(models::RAW_JSON)["training"]["data_digest"].as_str().unwrap().to_string();

@@ -247,7 +247,8 @@ fn test2_launch_and_load_transfer_match_the_coupled_drive() {
 /// (± 0.3, encoder).
 #[test]
 fn test2_straight_split_matches_the_coupled_drive() {
-    for (name, (m, _), tol) in [("encoder", paper_encoder(), 0.1), ("sensorless", paper(), 0.2)] {
+    // Sensorless: `reference` bits (see `test2_master_selection_is_calm`).
+    for (name, (m, _), tol) in [("encoder", paper_encoder(), 0.1), ("sensorless", paper_reference(), 0.2)] {
         let t = m.straight.torque_mean_nm;
         let (tf, tr) = sv::COUPLED_STRAIGHT_TORQUE_2MPS_NM;
         for side in 0..2 {
@@ -290,7 +291,13 @@ fn test2_turn_holds_share_the_side_torque() {
 /// ± 0.2 N·m of the encoder split.
 #[test]
 fn test2_master_selection_is_calm() {
-    for (variant, (enc, _), (mras, _)) in [("paper", paper_encoder(), paper()), ("hs", hs_encoder(), hs())] {
+    // The sensorless straight-window torque means are chaotic: the spec's own probe
+    // (R_s × (1 ± 2e-6)) moves them by 0.53 N·m (paper) and 0.22 N·m (HS) in `reference`
+    // (tests/integrator.rs), so the 0.2 N·m comparison holds the `reference` bits; `fast` is held
+    // to `reference` in tests/integrator.rs.
+    for (variant, (enc, _), (mras, _)) in
+        [("paper", paper_encoder(), paper_reference()), ("hs", hs_encoder(), hs_reference())]
+    {
         for (e, s) in enc.inverters.iter().zip(&mras.inverters) {
             assert!(e.master_switches <= 1, "{variant} encoder {}: {}", e.side, e.master_switches);
             assert!(s.master_switches <= 10, "{variant} sensorless {}: {}", s.side, s.master_switches);

@@ -132,6 +132,7 @@ fn mcap_messages(path: &Path, run: &RunOutput, schema_prefix: &str) -> mcap::Mca
     let cols = trace.columns();
     let fields: Vec<&str> = trace.signals().iter().map(|s| s.field).collect();
     let mut buf = Vec::with_capacity(1024);
+    let mut num = zmij::Buffer::new();
     for (r, &t_ns) in trace.log_time_ns().iter().enumerate() {
         for (cid, idx) in &channels {
             buf.clear();
@@ -142,7 +143,12 @@ fn mcap_messages(path: &Path, run: &RunOutput, schema_prefix: &str) -> mcap::Mca
                 }
                 let v = cols[i][r];
                 let v = if v.is_finite() { v } else { 0.0 };
-                write!(buf, "\"{}\":{}", fields[i], serde_json::Number::from_f64(v).expect("finite"))?;
+                // The bytes of `"field":<serde_json::Number>` (whose Display is zmij's), without
+                // the formatting machinery.
+                buf.push(b'"');
+                buf.extend_from_slice(fields[i].as_bytes());
+                buf.extend_from_slice(b"\":");
+                buf.extend_from_slice(num.format_finite(v).as_bytes());
             }
             buf.push(b'}');
             w.write_to_known_channel(
