@@ -7,7 +7,10 @@
 //! simulator does). Prints one JSON line: steps, best wall time of `--repeats` runs, steps/s and
 //! the final state (so the work cannot be optimised away and both sides can be sanity-checked).
 //!
-//! `cargo run --release -p evtraction-benches --example plant_1s -- [--steps N] [--substeps N] [--repeats N]`
+//! `--fast` steps it as the `fast` integration scheme does (one sin/cos per period, rotations by
+//! angle addition); without it, as `reference` (every RK4 stage its own sin/cos).
+//!
+//! `cargo run --release -p evtraction-benches --example plant_1s -- [--steps N] [--substeps N] [--repeats N] [--fast]`
 #![allow(missing_docs)]
 
 use pmsm::{AlphaBeta, Machine, MachineState, MechParams, MotorParams, SwitchState, rk4_step};
@@ -40,6 +43,24 @@ fn run(m: &Machine, steps: u32, substeps: u32) -> MachineState {
     x
 }
 
+/// [`run`] as the `fast` integration scheme steps the plant: one sin/cos of θ_e per period, every
+/// RK4 stage's voltage rotated by angle addition (`Machine::substep_rotating`).
+fn run_fast(m: &Machine, steps: u32, substeps: u32) -> MachineState {
+    let h = TS / f64::from(substeps);
+    let mut x = m.initial_state(0.0, 0.0);
+    for k in 0..u64::from(steps) {
+        let v: AlphaBeta<f64> = action(k).voltage(V_DC);
+        let (_, sc) = m.outputs_and_angle(&x);
+        let v0 = m.period_voltage(v, sc);
+        let mut l = MachineState { theta_mech: 0.0, ..x };
+        for _ in 0..substeps {
+            l = m.substep_rotating(&l, v0, 0.0, h);
+        }
+        x = MachineState { theta_mech: x.theta_mech + l.theta_mech, ..l };
+    }
+    x
+}
+
 fn arg(name: &str, default: u32) -> u32 {
     let args: Vec<String> = std::env::args().collect();
     args.iter()
@@ -53,19 +74,25 @@ fn main() {
     let steps = arg("--steps", STEPS).max(1);
     let substeps = arg("--substeps", 4).max(1);
     let repeats = arg("--repeats", 5).max(1);
+    let fast = std::env::args().any(|a| a == "--fast");
     let m =
         Machine::new(MotorParams::default(), MechParams::default()).expect("Table 1 parameters are valid");
     let mut best = f64::INFINITY;
     let mut x = MachineState::default();
     for _ in 0..repeats {
         let t = Instant::now();
-        x = black_box(run(black_box(&m), black_box(steps), black_box(substeps)));
+        x = if fast {
+            black_box(run_fast(black_box(&m), black_box(steps), black_box(substeps)))
+        } else {
+            black_box(run(black_box(&m), black_box(steps), black_box(substeps)))
+        };
         best = best.min(t.elapsed().as_secs_f64());
     }
     let o = m.outputs(&x);
     println!(
-        "{{\"engine\":\"evtraction\",\"solver\":\"rk4x{substeps}\",\"steps\":{steps},\"seconds\":{best:.6},\
+        "{{\"engine\":\"evtraction\",\"solver\":\"rk4x{substeps}{}\",\"steps\":{steps},\"seconds\":{best:.6},\
 \"steps_per_s\":{:.1},\"final_speed_mech\":{:.6},\"final_i_d\":{:.6},\"final_i_q\":{:.6}}}",
+        if fast { "-fast" } else { "" },
         f64::from(steps) / best,
         x.speed_mech,
         o.i_dq.d,

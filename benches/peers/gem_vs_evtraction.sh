@@ -31,7 +31,9 @@ BIN="${CARGO_TARGET_DIR:-target}/release/examples/plant_1s"
 echo "== running (${STEPS} steps of 20 µs each)"
 {
   "$BIN" --steps "$STEPS" --substeps 4
+  "$BIN" --steps "$STEPS" --substeps 4 --fast
   "$BIN" --steps "$STEPS" --substeps 1
+  "$BIN" --steps "$STEPS" --substeps 1 --fast
   "$work/venv/bin/python" benches/peers/gem_step.py --steps "$STEPS"
 } | tee "$work/results.jsonl"
 
@@ -41,11 +43,11 @@ rows = [json.loads(l) for l in open(sys.argv[1]) if l.startswith("{")]
 ours = [r for r in rows if r["engine"] == "evtraction"]
 gem = [r for r in rows if r["engine"].startswith("gym-electric-motor")]
 print()
-print(f"{'engine':<28} {'solver':<8} {'level':<10} {'steps/s':>14} {'wall [s]':>10}  final Ω [rad/s]")
+print(f"{'engine':<28} {'solver':<11} {'level':<10} {'steps/s':>14} {'wall [s]':>10}  final Ω [rad/s]")
 for r in ours:
-    print(f"{'evtraction':<28} {r['solver']:<8} {'plant':<10} {r['steps_per_s']:>14,.0f} {r['seconds']:>10.4f}  {r['final_speed_mech']:.4f}")
+    print(f"{'evtraction':<28} {r['solver']:<11} {'plant':<10} {r['steps_per_s']:>14,.0f} {r['seconds']:>10.4f}  {r['final_speed_mech']:.4f}")
 for r in gem:
-    print(f"{r['engine']:<28} {r['solver']:<8} {r['level']:<10} {r['steps_per_s']:>14,.0f} {r['seconds']:>10.4f}  {r['final_omega']:.4f}")
+    print(f"{r['engine']:<28} {r['solver']:<11} {r['level']:<10} {r['steps_per_s']:>14,.0f} {r['seconds']:>10.4f}  {r['final_omega']:.4f}")
 print()
 for o in ours:
     for g in gem:
