@@ -49,9 +49,10 @@ pub struct IntegratorConfig {
     /// `fast` scheme: RK4 sub-steps of the machines per control period. Default 4 in Test 1 and in
     /// the open loop (h = 5 µs at 20 µs, as `reference`: the angle-addition plant stays within
     /// 1e-8 A of a converged solution up to Ω = 400 rad/s, where 3 sub-steps reach 1.02e-8 A),
-    /// 2 in Test 2 (h = 10 µs: open-loop current error ≤ 1.2e-9 A on the reference CSV case and
-    /// up to 3.4 times Test 2-HS's motor speed of 68 rad/s, where 1 sub-step reaches 1.6e-8 A);
-    /// `docs/PERFORMANCE.md`. The `reference` scheme takes `control.n_sub` (4).
+    /// 2 in Test 2 (h = 10 µs: open-loop current error 6.7e-10 A on the reference CSV case,
+    /// ≤ 9.3e-9 A on our cases up to Ω = 200 rad/s, 2.9 times Test 2-HS's motor speed of 68 rad/s;
+    /// 1 sub-step reaches 1.6e-8 A at 68 rad/s); `docs/PERFORMANCE.md`. The `reference` scheme
+    /// takes `control.n_sub` (4).
     pub n_sub: u32,
     /// Test 2, `fast` scheme: the vehicle step H in whole control periods, H = n·T_s ≤ 1e-4 s
     /// (vehicle Decision 11). Default 5 (H = 100 µs at T_s = 20 µs). Ignored by `reference` and by
