@@ -32,6 +32,8 @@ echo "== running (${STEPS} steps of 20 µs each)"
 {
   "$BIN" --steps "$STEPS" --substeps 4
   "$BIN" --steps "$STEPS" --substeps 4 --fast
+  # h = 10 µs: open-loop error 6.7e-10 A on the reference CSV case, below GEM's 8.2e-10 A.
+  "$BIN" --steps "$STEPS" --substeps 2 --fast
   "$BIN" --steps "$STEPS" --substeps 1
   "$BIN" --steps "$STEPS" --substeps 1 --fast
   "$work/venv/bin/python" benches/peers/gem_step.py --steps "$STEPS"
