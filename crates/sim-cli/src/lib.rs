@@ -12,6 +12,8 @@ pub mod config;
 pub mod dataset;
 pub mod error;
 pub mod external;
+pub mod floatfmt;
+pub mod integrator;
 pub mod limits;
 pub mod metrics;
 pub mod models;

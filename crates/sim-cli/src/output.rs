@@ -65,7 +65,7 @@ fn csv_rows(f: &mut dyn Write, trace: &Trace) -> std::io::Result<()> {
             if c > 0 {
                 line.push(',');
             }
-            line.push_str(&format!("{:e}", col[r]));
+            crate::floatfmt::push_lower_exp(&mut line, col[r]);
         }
         writeln!(f, "{line}")?;
     }
@@ -182,6 +182,7 @@ fn mcap_messages<W: Write + Seek>(w: W, run: &RunOutput, schema_prefix: &str) ->
     let cols = trace.columns();
     let fields: Vec<&str> = trace.signals().iter().map(|s| s.field).collect();
     let mut buf = Vec::with_capacity(1024);
+    let mut num = zmij::Buffer::new();
     for (r, &t_ns) in trace.log_time_ns().iter().enumerate() {
         for (cid, idx) in &channels {
             buf.clear();
@@ -190,9 +191,16 @@ fn mcap_messages<W: Write + Seek>(w: W, run: &RunOutput, schema_prefix: &str) ->
                 if n > 0 {
                     buf.push(b',');
                 }
-                match serde_json::Number::from_f64(cols[i][r]) {
-                    Some(v) => write!(buf, "\"{}\":{v}", fields[i])?,
-                    None => write!(buf, "\"{}\":null", fields[i])?,
+                let v = cols[i][r];
+                // The bytes of `"field":<serde_json::Number>` (whose Display is zmij's), without
+                // the formatting machinery; a non-finite value is `null`, never a number.
+                buf.push(b'"');
+                buf.extend_from_slice(fields[i].as_bytes());
+                buf.extend_from_slice(b"\":");
+                if v.is_finite() {
+                    buf.extend_from_slice(num.format_finite(v).as_bytes());
+                } else {
+                    buf.extend_from_slice(b"null");
                 }
             }
             buf.push(b'}');
