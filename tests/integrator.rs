@@ -174,8 +174,10 @@ fn scheme_is_read_from_toml_and_overrides_in_every_scenario() {
 /// The Test 2 metrics vehicle Decision 11 compares, with their tolerances and whether the
 /// tolerance is relative: (name, value, tolerance, relative).
 fn test2_table(m: &evtraction::test2::Test2Metrics) -> Vec<(String, f64, f64, bool)> {
-    let mut t = vec![("straight speed".to_string(), m.straight.speed_mean_mps, 1e-3, true)];
+    let straight = m.straight.as_ref().expect("a full Test 2 reaches the straight window");
+    let mut t = vec![("straight speed".to_string(), straight.speed_mean_mps, 1e-3, true)];
     for (j, turn) in m.turns.iter().enumerate() {
+        let turn = turn.as_ref().expect("a full Test 2 reaches both turn windows");
         t.push((format!("turn {j} yaw-rate mean"), turn.yaw_rate_mean_radps, 5e-4, true));
         t.push((format!("turn {j} outer/inner ratio"), turn.outer_inner_speed_ratio, 1e-4, true));
         t.push((format!("turn {j} outer load gain [N]"), turn.outer_load_gain_n, 0.5, false));
@@ -183,7 +185,7 @@ fn test2_table(m: &evtraction::test2::Test2Metrics) -> Vec<(String, f64, f64, bo
             t.push((format!("turn {j} M{} torque mean", i + 1), *x, 0.01, true));
         }
     }
-    for (i, x) in m.straight.torque_mean_nm.iter().enumerate() {
+    for (i, x) in straight.torque_mean_nm.iter().enumerate() {
         t.push((format!("straight M{} torque mean", i + 1), *x, 0.01, true));
     }
     t.push(("friction utilisation".to_string(), m.friction_utilisation_max, 1e-3, false));
