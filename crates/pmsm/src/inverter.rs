@@ -210,24 +210,57 @@ impl Iterator for PwmSegments {
     }
 }
 
-/// DC-link supply (ideal, stiff).
+/// `[inverter]`: the DC-link supply (stiff) and the optional switch non-idealities of
+/// [`crate::nonideal`]. Every non-ideality defaults to 0 (the ideal inverter of spec §2.1) and is
+/// left out of a serialised config while 0, so the paper configuration reads and prints as before.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct InverterParams {
     /// DC-link voltage V_dc [V]. Default 400 (spec §2.2).
     pub v_dc_v: f64,
+    /// Dead time t_d [s] inserted after every commanded leg edge (turn-on delay; both switches off,
+    /// the freewheeling diode chosen by the sign of the leg current). Default 0.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub dead_time_s: f64,
+    /// Switch (IGBT) threshold voltage V_ce0 [V] of the conduction drop V_ce0 + R_on·|i|. Default 0.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub switch_v0_v: f64,
+    /// Switch on-state (slope) resistance R_on [Ω]; alone it models a MOSFET. Default 0.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub switch_r_on_ohm: f64,
+    /// Freewheeling diode forward voltage V_f [V]. Default 0.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub diode_vf_v: f64,
+}
+
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
 }
 
 impl Default for InverterParams {
     fn default() -> Self {
-        Self { v_dc_v: 400.0 }
+        Self { v_dc_v: 400.0, dead_time_s: 0.0, switch_v0_v: 0.0, switch_r_on_ohm: 0.0, diode_vf_v: 0.0 }
     }
 }
 
 impl InverterParams {
-    /// Validates V_dc > 0.
+    /// Validates V_dc > 0 and every non-ideality finite and ≥ 0, naming the field.
     pub fn validate(&self) -> Result<(), crate::ParamError> {
-        numerics::validate::positive("inverter.v_dc_v", "", self.v_dc_v).map(|_| ())
+        use numerics::validate::{non_negative, positive};
+        positive("inverter.v_dc_v", "", self.v_dc_v)?;
+        non_negative("inverter.dead_time_s", "", self.dead_time_s)?;
+        non_negative("inverter.switch_v0_v", "", self.switch_v0_v)?;
+        non_negative("inverter.switch_r_on_ohm", "", self.switch_r_on_ohm)?;
+        non_negative("inverter.diode_vf_v", "", self.diode_vf_v)?;
+        Ok(())
+    }
+
+    /// True when every non-ideality is 0 (the ideal inverter of spec §2.1).
+    pub fn is_ideal(&self) -> bool {
+        self.dead_time_s == 0.0
+            && self.switch_v0_v == 0.0
+            && self.switch_r_on_ohm == 0.0
+            && self.diode_vf_v == 0.0
     }
 }
 

@@ -7,6 +7,7 @@
 //! * [`params`]: Table 1 motor parameters with the `table1_reproduce` / `table1_stated` presets, and
 //!   the controllers' [`MotorModel`];
 //! * [`inverter`]: the two-level three-leg VSI (switch state → αβ voltage, DC-link current);
+//! * [`nonideal`]: the inverter's dead time and conduction drops (`[inverter]`, off by default);
 //! * [`plant`]: the flux-state dq model and the mechanical equation;
 //! * [`rk4_step`] / [`OdeState`]: the fixed-step integrator of §1.4 ([`numerics::ode`]).
 //!
@@ -20,6 +21,7 @@ extern crate std;
 pub mod frames;
 pub mod inverter;
 pub mod math;
+pub mod nonideal;
 pub mod params;
 pub mod plant;
 
