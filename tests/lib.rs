@@ -4,6 +4,7 @@
 mod digests;
 mod dtnc;
 mod integrator;
+mod inverter;
 mod open_loop_reference;
 mod precision;
 mod robustness;

@@ -14,6 +14,7 @@ use crate::trace::{Signal, Trace, TraceRow};
 use dtc::dtnc::{NeuralSelector, Selector};
 use dtc::{DriveController, DriveInputs, DriveOutput, DriveSettings, HysteresisTable};
 use observer::Mras;
+use pmsm::nonideal::{NonIdealInverter, PlantEnergy, Schedule};
 use pmsm::{AlphaBeta, Machine, MachineState, PwmDuties, SwitchState, rk4_step};
 
 crate::trace_row! {
@@ -87,6 +88,13 @@ pub struct Test1Sim {
     i_limit: f64,
     /// The f32 controller (host or target) in place of `mras` + `ctrl`, if any.
     link: Option<Box<dyn ControlLink>>,
+    /// The non-ideal inverter (`[inverter]` dead time / drops), `None` for the ideal one.
+    nonideal: Option<NonIdealInverter>,
+    /// Its energy accumulators since t = 0, the leg levels at the last period end and the dead
+    /// intervals carried into the next period [s].
+    nonideal_energy: PlantEnergy,
+    gate_end: SwitchState,
+    dead_carry: [f64; 3],
 }
 
 /// Rounds a time to a whole number of periods.
@@ -180,6 +188,14 @@ impl Test1Sim {
             obs_max_after_50ms: 0.0,
             i_limit: 20.0 * cfg.motor.i_max_a,
             link,
+            nonideal: if cfg.inverter.is_ideal() {
+                None
+            } else {
+                Some(NonIdealInverter::new(&cfg.inverter)?)
+            },
+            nonideal_energy: PlantEnergy::default(),
+            gate_end: SwitchState::V0,
+            dead_carry: [0.0; 3],
             cfg,
         })
     }
@@ -223,6 +239,12 @@ impl Test1Sim {
     /// Comparator states (c_ψ, c_T) of the conventional table, if in use (f64 controller only).
     pub fn comparator_states(&self) -> Option<(u8, i8)> {
         self.link.is_none().then(|| self.ctrl.selector().comparator_states()).flatten()
+    }
+
+    /// Energy accumulators of the non-ideal inverter since t = 0 (DC link, inverter loss, copper,
+    /// air gap) [J], `None` with the ideal inverter (module `pmsm::nonideal`).
+    pub fn inverter_energy(&self) -> Option<&PlantEnergy> {
+        self.nonideal.is_some().then_some(&self.nonideal_energy)
     }
 
     /// The trace so far.
@@ -368,6 +390,24 @@ impl Test1Sim {
         // Plant: N_sub RK4 sub-steps with the voltage held (ZOH), load sampled per sub-step.
         let n_sub = self.cfg.integrator.substeps(self.cfg.control.n_sub) as u64;
         let m = self.machine;
+        if let Some(inv) = self.nonideal {
+            // Dead time / drops: sub-steps cut at the commanded edges and dead-interval ends, every
+            // RK4 stage with its own sin/cos (either scheme), the trace keeps the commanded voltage.
+            let plan = match duties {
+                Some(d) => Schedule::pwm(self.gate_end, d, self.dead_carry, self.ts, inv.dead_time),
+                None => Schedule::held(self.s_prev, s_now, self.dead_carry, self.ts, inv.dead_time),
+            };
+            let mut e = PlantEnergy { x: self.x, ..self.nonideal_energy };
+            for j in 0..n_sub {
+                e = pmsm::nonideal::substep(&m, &inv, &e, &plan, j as f64 * self.h, self.h, load);
+                self.x = e.x;
+                self.on_substep((k * n_sub + j + 1) as f64 * self.h);
+            }
+            self.nonideal_energy = e;
+            self.gate_end = plan.end_levels();
+            self.dead_carry = plan.carry_out();
+            return self.end_step(s_now, v);
+        }
         if duties.is_none() && self.cfg.integrator.scheme == Scheme::Fast {
             // `fast`: the sample's sin/cos of θ_e,k, every stage rotated by angle addition.
             let v0 = m.period_voltage(v, sc);

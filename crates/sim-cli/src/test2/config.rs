@@ -248,6 +248,22 @@ impl Test2Config {
     pub fn validate(&self) -> Result<()> {
         self.motor.validate()?;
         self.inverter.validate()?;
+        if !self.inverter.is_ideal() {
+            let i = &self.inverter;
+            let field = [
+                ("inverter.dead_time_s", i.dead_time_s),
+                ("inverter.switch_v0_v", i.switch_v0_v),
+                ("inverter.switch_r_on_ohm", i.switch_r_on_ohm),
+                ("inverter.diode_vf_v", i.diode_vf_v),
+            ]
+            .into_iter()
+            .find(|f| f.1 != 0.0)
+            .map_or("inverter", |f| f.0);
+            return Err(config_err(
+                field,
+                "inverter non-idealities are modelled in Test 1 only; must be 0 in Test 2",
+            ));
+        }
         self.control.validate()?;
         self.integrator.validate(self.control.control_period_s)?;
         if self.control.precision != crate::config::Precision::F64 {

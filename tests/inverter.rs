@@ -1,0 +1,71 @@
+//! The non-ideal inverter of `[inverter]` (module `pmsm::nonideal`) in Test 1: the energy balance
+//! with the dead time and the conduction drops, the option off by default and refused in Test 2.
+
+use evtraction::config::{ControllerKind, Test1Config};
+use evtraction::test1::Test1Sim;
+
+/// A 60 ms low-speed Test 1 (50 rad/s, 5 N·m load from 30 ms) with t_d = 2 µs and the drops.
+fn low_speed(controller: ControllerKind) -> Test1Config {
+    let mut c = Test1Config::default();
+    c.control.controller = controller;
+    let s = &mut c.scenario;
+    s.t_end_s = 0.06;
+    s.speed_ref_rad_s = 50.0;
+    s.load_step_s = 0.03;
+    s.load_final_nm = 5.0;
+    (s.window_pre_s, s.window_post_s) = s.default_windows();
+    c.inverter.dead_time_s = 2e-6;
+    c.inverter.switch_v0_v = 1.1;
+    c.inverter.switch_r_on_ohm = 0.02;
+    c.inverter.diode_vf_v = 0.9;
+    c
+}
+
+#[test]
+fn test1_with_dead_time_and_drops_closes_the_energy_balance() {
+    for controller in [ControllerKind::Dtc, ControllerKind::AnnPwm] {
+        let mut sim = Test1Sim::new(low_speed(controller)).unwrap();
+        while sim.step_index() < sim.steps_total() {
+            sim.step().unwrap();
+        }
+        let e = *sim.inverter_energy().expect("non-ideal inverter in use");
+        // W_mag(0) = 0: the run starts at zero current.
+        let w = sim.machine().magnetic_energy_j(sim.plant_state().psi);
+        let residual = e.dc_j - e.inverter_loss_j - e.copper_j - e.mech_j - w;
+        assert!(e.dc_j > 0.0 && e.inverter_loss_j > 0.0 && e.copper_j > 0.0, "{e:?}");
+        eprintln!(
+            "{controller:?}: residual {:e} relative; speed {} rad/s",
+            residual / e.dc_j,
+            sim.plant_state().speed_mech
+        );
+        assert!(residual.abs() < 1e-6 * e.dc_j, "{controller:?}: residual {residual} J of {e:?}");
+    }
+}
+
+#[test]
+fn dead_time_changes_the_run_and_the_default_is_the_ideal_inverter() {
+    let d = Test1Config::default();
+    assert!(d.inverter.is_ideal());
+    assert!(Test1Sim::new(d.clone()).unwrap().inverter_energy().is_none());
+    // The paper configuration prints as before (the non-idealities are left out while 0).
+    assert!(!evtraction::config::to_toml(&d).contains("dead_time_s"));
+    let run = |c: Test1Config| {
+        let mut sim = Test1Sim::new(c).unwrap();
+        for _ in 0..500 {
+            sim.step().unwrap();
+        }
+        sim.trace().digest()
+    };
+    let mut ideal = low_speed(ControllerKind::Dtc);
+    ideal.inverter = pmsm::InverterParams::default();
+    assert_ne!(run(low_speed(ControllerKind::Dtc)), run(ideal));
+}
+
+#[test]
+fn invalid_or_unsupported_non_idealities_name_the_field() {
+    let c: Test1Config = evtraction::config::load_toml("[inverter]\ndead_time_s = -1e-6\n", &[]).unwrap();
+    assert!(c.validate().unwrap_err().to_string().contains("inverter.dead_time_s"));
+    let mut t2 = evtraction::test2::Test2Config::default();
+    t2.inverter.diode_vf_v = 0.9;
+    assert!(t2.validate().unwrap_err().to_string().contains("inverter.diode_vf_v"));
+}
