@@ -46,7 +46,7 @@ fn test1_with_dead_time_and_drops_closes_the_energy_balance() {
 fn dead_time_changes_the_run_and_the_default_is_the_ideal_inverter() {
     let d = Test1Config::default();
     assert!(d.inverter.is_ideal());
-    assert!(Test1Sim::new(d.clone()).unwrap().inverter_energy().is_none());
+    assert!(Test1Sim::new(d).unwrap().inverter_energy().is_none());
     // The paper configuration prints as before (the non-idealities are left out while 0).
     assert!(!evtraction::config::to_toml(&d).contains("dead_time_s"));
     let run = |c: Test1Config| {

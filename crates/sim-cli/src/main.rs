@@ -19,9 +19,10 @@ struct Cli {
 /// Options shared by the closed-loop scenarios.
 #[derive(clap::Args)]
 struct Common {
-    /// TOML config file: sections [motor], [mechanics], [inverter], [control], [scenario], [output],
-    /// [integrator] (scheme = "fast", the default, or "reference", the v1.1 scheme with the pinned
-    /// digests); fields left out keep their defaults (see --print-config).
+    /// TOML config file: sections [motor], [mechanics], [inverter] (v_dc_v; Test 1 also dead_time_s,
+    /// switch_v0_v, switch_r_on_ohm, diode_vf_v, all 0 = ideal by default, docs/INVERTER.md), [control],
+    /// [scenario], [output], [integrator] (scheme = "fast", the default, or "reference", the v1.1
+    /// scheme with the pinned digests); fields left out keep their defaults (see --print-config).
     #[arg(long, value_name = "FILE.toml")]
     config: Option<PathBuf>,
     /// Override one config field, e.g. --set control.torque_band_nm=0.25 (repeatable; applied last).
