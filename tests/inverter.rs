@@ -65,6 +65,8 @@ fn dead_time_changes_the_run_and_the_default_is_the_ideal_inverter() {
 fn invalid_or_unsupported_non_idealities_name_the_field() {
     let c: Test1Config = evtraction::config::load_toml("[inverter]\ndead_time_s = -1e-6\n", &[]).unwrap();
     assert!(c.validate().unwrap_err().to_string().contains("inverter.dead_time_s"));
+    let c: Test1Config = evtraction::config::load_toml("[inverter]\ndead_time_s = 1e-5\n", &[]).unwrap();
+    assert!(c.validate().unwrap_err().to_string().contains("half the control period"));
     let mut t2 = evtraction::test2::Test2Config::default();
     t2.inverter.diode_vf_v = 0.9;
     assert!(t2.validate().unwrap_err().to_string().contains("inverter.diode_vf_v"));

@@ -380,6 +380,12 @@ impl Test1Config {
         self.inverter.validate()?;
         self.control.validate()?;
         self.integrator.validate_fields()?;
+        if self.inverter.dead_time_s >= 0.5 * self.control.control_period_s {
+            return Err(config_err(
+                "inverter.dead_time_s",
+                format!("must be below half the control period ({} s)", 0.5 * self.control.control_period_s),
+            ));
+        }
         let s = &self.scenario;
         positive("scenario.t_end_s", s.t_end_s)?;
         if s.t_end_s > 1000.0 {
