@@ -140,6 +140,7 @@ pub(crate) fn engine_error(py: Python<'_>, e: EngineError) -> PyErr {
             raise(py, &x.unknown_scenario, msg, &[("scenario", name.into_pyobject(py).unwrap().into_any())])
         }
         EngineError::Io { .. } | EngineError::Mcap { .. } => raise(py, &x.output, msg, &[]),
+        EngineError::Limit { .. } => config_error(py, Some("limits"), msg),
         _ => raise(py, &x.base, msg, &[]),
     }
 }

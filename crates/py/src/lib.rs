@@ -58,9 +58,23 @@ fn run(
     let text = config_text(py, config, overrides.as_ref())?;
     let name = scenario.to_string();
     let r = py.detach(move || {
-        catch_unwind(AssertUnwindSafe(|| scenario::run_with_weights(&name, &text, &[], weights.as_deref())))
+        catch_unwind(AssertUnwindSafe(|| {
+            let (text, ov) = sized(&name, &text)?;
+            scenario::run_with_weights(&name, &text, &ov, weights.as_deref())
+        }))
     });
     guarded(py, r).map(RunResult::new)
+}
+
+/// Sizes a run before it starts, as `sim-cli` does (the engine's `limits`): a `limits` section of
+/// the config (``limits={"max_steps": N, "max_trace_mb": M}``) raises the default caps, and a run
+/// above them (e.g. ``control={"control_period_s": 1e-9}``) is refused with a `ConfigError` that
+/// gives the figure and the cap. Returns the config text without that section.
+pub(crate) fn sized(scenario: &str, text: &str) -> evtraction::Result<(String, Vec<(String, toml::Value)>)> {
+    use evtraction::limits::{self, Limits};
+    let (text, ov, caps) = limits::split(text, &[], Limits::default())?;
+    limits::check(scenario, &text, &ov, &caps)?;
+    Ok((text, ov))
 }
 
 /// Removes `dtnc_weights` from the keyword overrides.

@@ -56,7 +56,8 @@ impl Simulation {
         let (weights, overrides) = crate::split_weights(py, overrides)?;
         let text = config_text(py, config, overrides.as_ref())?;
         let r = catch_unwind(AssertUnwindSafe(|| {
-            let cfg = config::load_test1(&text, &[])?;
+            let (text, ov) = crate::sized("test1", &text)?;
+            let cfg = config::load_test1(&text, &ov)?;
             let net = weights.as_deref().map(evtraction::models::parse).transpose()?;
             Ok((Test1Sim::with_network(cfg, net)?, config::to_toml(&cfg)))
         }));

@@ -43,7 +43,8 @@ impl VehicleSimulation {
     ) -> PyResult<Self> {
         let text = config_text(py, config, overrides)?;
         let r = catch_unwind(AssertUnwindSafe(|| {
-            let cfg = load_config(&text, &[])?;
+            let (text, ov) = crate::sized("test2", &text)?;
+            let cfg = load_config(&text, &ov)?;
             let toml = evtraction::config::to_toml(&cfg);
             Ok((Test2Sim::new(cfg)?, toml))
         }));

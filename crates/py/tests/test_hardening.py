@@ -96,3 +96,20 @@ def test_a_missing_config_names_the_file(tmp_path):
     with pytest.raises(FileNotFoundError, match=r"cannot read config .*missing\.toml: not found") as e:
         ev.run("test1", tmp_path / "missing.toml")
     assert e.value.filename == str(tmp_path / "missing.toml")
+
+
+def test_an_absurd_run_is_refused_before_it_starts_from_python_too():
+    # 1 s at a 1 ns control period: 10^9 steps, over the default cap of 5·10^7.
+    with pytest.raises(ev.ConfigError, match="limit on steps"):
+        ev.run("test1", control={"control_period_s": 1e-9})
+    with pytest.raises(ev.ConfigError, match="limit on steps"):
+        ev.Simulation(control={"control_period_s": 1e-9})
+    # A `limits` section sets the caps: the default 1 s Test 1 (50 000 steps) is refused at 10.
+    with pytest.raises(ev.ConfigError, match="max_steps"):
+        ev.Simulation(limits={"max_steps": 10})
+    with pytest.raises(ev.ConfigError, match="limit on steps"):
+        ev.VehicleSimulation(limits={"max_steps": 10})
+    # A section that raises the caps is accepted and leaves the run itself unchanged.
+    a = ev.run("test1", scenario={"t_end_s": 0.02, "window_pre_s": [0.005, 0.01], "window_post_s": [0.012, 0.02], "load_step_s": 0.011})
+    b = ev.run("test1", scenario={"t_end_s": 0.02, "window_pre_s": [0.005, 0.01], "window_post_s": [0.012, 0.02], "load_step_s": 0.011}, limits={"max_steps": 10**8})
+    assert a.digest == b.digest
