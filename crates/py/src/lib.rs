@@ -73,6 +73,8 @@ fn run(
 pub(crate) fn sized(scenario: &str, text: &str) -> evtraction::Result<(String, Vec<(String, toml::Value)>)> {
     use evtraction::limits::{self, Limits};
     let (text, ov, caps) = limits::split(text, &[], Limits::default())?;
+    // The config's own errors (a field named) come first; an absurd size only after.
+    scenario::effective_config(scenario, &text, &ov)?;
     limits::check(scenario, &text, &ov, &caps)?;
     Ok((text, ov))
 }

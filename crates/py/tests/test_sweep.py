@@ -63,7 +63,7 @@ def _cli_sweep(sim_cli, tmp_path, text, name):
     f = tmp_path / f"{name}.toml"
     f.write_text(text)
     out = tmp_path / name
-    subprocess.run([str(sim_cli), "sweep", "--config", str(f), "--out", str(out), "--threads", "2"], check=True,
+    subprocess.run([str(sim_cli), "sweep", "--config", str(f), "--out", str(out), "--threads", "2", "--keep-going"], check=True,
                    capture_output=True)
     with open(out / "sweep.csv", newline="") as fh:
         return list(csv.DictReader(fh))

@@ -177,7 +177,13 @@ def _order(df, params: List[str]):
             df[c] = None
     head = ["case", *params, *FIXED]
     metrics = sorted(c for c in df.columns if c not in head)
-    return df[head + metrics]
+    df = df[head + metrics]
+    # A metric a case does not report (e.g. `speed.settled`, written only when false) is NaN,
+    # whether the row is fresh or read back from Parquet (which gives None for it).
+    for c in metrics:
+        if df[c].dtype == object:
+            df[c] = df[c].where(df[c].notna(), float("nan"))
+    return df
 
 
 def _read_previous(out, text: str):
