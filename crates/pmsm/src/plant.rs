@@ -132,10 +132,15 @@ impl Machine {
     /// (positive brakes forward rotation). The stage's own θ_m gives θ_e (spec §1.4).
     #[inline]
     pub fn derivative(&self, x: &MachineState, v_ab: AlphaBeta<f64>, load_torque: f64) -> MachineState {
-        let p = self.motor.p();
-        let (s, c) = Real::sin_cos(p * x.theta_mech);
-        let v = v_ab.to_dq(s, c);
-        let d_psi = self.flux_derivative(x.psi, v, p * x.speed_mech);
+        let (s, c) = Real::sin_cos(self.motor.p() * x.theta_mech);
+        self.derivative_dq(x, v_ab.to_dq(s, c), load_torque)
+    }
+
+    /// State derivative for the rotor-frame voltage `v_dq` [V] of the stage (spec §1.4, §1.6):
+    /// dψ/dt of the flux-state model, dΩ/dt from T_e − T_L − friction, dθ_m/dt = Ω.
+    #[inline(always)]
+    fn derivative_dq(&self, x: &MachineState, v_dq: Dq<f64>, load_torque: f64) -> MachineState {
+        let d_psi = self.flux_derivative(x.psi, v_dq, self.motor.p() * x.speed_mech);
         let te = self.torque(x.psi);
         MachineState {
             psi: d_psi,
@@ -174,15 +179,7 @@ impl Machine {
     /// of [`Self::substep_rotating`]).
     #[inline(always)]
     fn derivative_rotating(&self, x: &MachineState, v_dq0: Dq<f64>, load_torque: f64) -> MachineState {
-        let p = self.motor.p();
-        let v = rotate_back(v_dq0, p * x.theta_mech);
-        let d_psi = self.flux_derivative(x.psi, v, p * x.speed_mech);
-        let te = self.torque(x.psi);
-        MachineState {
-            psi: d_psi,
-            speed_mech: self.acceleration(te, load_torque, x.speed_mech),
-            theta_mech: x.speed_mech,
-        }
+        self.derivative_dq(x, rotate_back(v_dq0, self.motor.p() * x.theta_mech), load_torque)
     }
 
     /// One RK4 sub-step of the `fast` integration scheme (spec motor-control Decision "Plant

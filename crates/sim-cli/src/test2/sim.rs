@@ -296,7 +296,7 @@ impl Test2Sim {
         }
         let (p, m) = (&self.p, &self.machine);
         let v_side = [self.drives[0].voltage(), self.drives[1].voltage()];
-        if fast {
+        let (start, diag, te) = if fast {
             // 4'. The machines' period inside the vehicle step; the vehicle at the step's end.
             let start = CoupledState { motors: self.x.motors, vehicle: self.window.sample_state(tau0) };
             let te: [f64; 4] = core::array::from_fn(|i| m.torque(start.motors[i].psi));
@@ -307,33 +307,22 @@ impl Test2Sim {
                 self.x.vehicle = self.window.close(p, &self.ctx, self.ts);
                 self.window.periods = 0;
             }
-            let sample = Sample {
-                t,
-                x: &start,
-                dg: &diag,
-                te: &te,
-                delta,
-                motor_ref: &motor_ref,
-                outs: &outs,
-                i_ab: &i_ab,
-                psi_ab: &psi_ab,
-            };
-            self.record(k, &sample);
-            self.k += 1;
-            return self.check_divergence();
-        }
-        self.ctx.set_steering(&vehicle::steering::wheel_angles_for(p, delta));
-        // 4. N_sub RK4 sub-steps of the whole coupled state, inputs held (Decision 6); the first
-        //    stage's diagnostics and torques are those of the sampled state.
-        let start = self.x;
-        let ctx = &self.ctx;
-        let (k1, diag, te) = coupled_rhs_with(m, ctx, &start, &v_side);
-        let mut x = rk4_coupled(m, ctx, &start, &k1, self.h, &v_side);
-        for _ in 1..self.n_sub {
-            let k1 = coupled_derivative(m, ctx, &x, &v_side);
-            x = rk4_coupled(m, ctx, &x, &k1, self.h, &v_side);
-        }
-        self.x = x;
+            (start, diag, te)
+        } else {
+            self.ctx.set_steering(&vehicle::steering::wheel_angles_for(p, delta));
+            // 4. N_sub RK4 sub-steps of the whole coupled state, inputs held (Decision 6); the
+            //    first stage's diagnostics and torques are those of the sampled state.
+            let start = self.x;
+            let ctx = &self.ctx;
+            let (k1, diag, te) = coupled_rhs_with(m, ctx, &start, &v_side);
+            let mut x = rk4_coupled(m, ctx, &start, &k1, self.h, &v_side);
+            for _ in 1..self.n_sub {
+                let k1 = coupled_derivative(m, ctx, &x, &v_side);
+                x = rk4_coupled(m, ctx, &x, &k1, self.h, &v_side);
+            }
+            self.x = x;
+            (start, diag, te)
+        };
         let sample = Sample {
             t,
             x: &start,
