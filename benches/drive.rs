@@ -107,6 +107,22 @@ fn controller_parts(c: &mut Criterion) {
             ))
         })
     });
+    // The `fast` scheme's decision: the same network with the own eˣ kernel in the logsigs.
+    let mut sel_own = dtc::dtnc::NeuralSelector::new(net);
+    sel_own.set_kernels(numerics::Kernels::Own);
+    c.bench_function("dtnc_decision_f64_own_exp (raw 3-10-10-3, fast scheme)", |b| {
+        b.iter(|| {
+            k = k.wrapping_add(1);
+            let th = (k % 628) as f64 * 0.01 - 3.1;
+            black_box(dtc::SwitchSelector::select(
+                &mut sel_own,
+                black_box(0.3),
+                black_box(-0.001),
+                th,
+                SwitchState::V0,
+            ))
+        })
+    });
     let mut sel32 = dtc::dtnc::NeuralSelector::new(net.cast::<f32>());
     c.bench_function("dtnc_decision_f32 (raw 3-10-10-3)", |b| {
         b.iter(|| {
@@ -168,12 +184,12 @@ fn whole_test1(c: &mut Criterion) {
     dtc_cfg.control.controller = evtraction::config::ControllerKind::Dtc;
     dtc_cfg.control.speed_source = evtraction::config::SpeedSource::Encoder;
     g.bench_function("test1_1s_dtc_encoder", |b| {
-        b.iter(|| black_box(evtraction::test1::run(dtc_cfg).unwrap().0))
+        b.iter(|| black_box(evtraction::test1::run(dtc_cfg.clone()).unwrap().0))
     });
     let reference = evtraction::integrator::IntegratorConfig::reference();
     let ref_cfg = evtraction::config::Test1Config { integrator: reference, ..Default::default() };
     g.bench_function("test1_1s_paper_dtnc_mras_reference", |b| {
-        b.iter(|| black_box(evtraction::test1::run(ref_cfg).unwrap().0))
+        b.iter(|| black_box(evtraction::test1::run(ref_cfg.clone()).unwrap().0))
     });
     // One vehicle control period (4 motors, 2 master–slave drives, coupled RK4) and 1 s of Test 2.
     let cfg2 = evtraction::test2::Test2Config::default();

@@ -7,6 +7,9 @@
 //! simulator does). Prints one JSON line: steps, best wall time of `--repeats` runs, steps/s and
 //! the final state (so the work cannot be optimised away and both sides can be sanity-checked).
 //!
+//! `--openloop` prints instead the open-loop current error against the exact solution at the
+//! same step (so the ratios can be quoted at equal accuracy; see [`open_loop_error`]).
+//!
 //! `--fast` steps it as the `fast` integration scheme does (one sin/cos per period, rotations by
 //! angle addition); without it, as `reference` (every RK4 stage its own sin/cos).
 //!
@@ -70,9 +73,40 @@ fn arg(name: &str, default: u32) -> u32 {
         .unwrap_or(default)
 }
 
+/// The open-loop error of this engine at `substeps` RK4 sub-steps per 20 µs: the reference CSV
+/// case (`../shared/reference/pmsm_dq_step.csv`: Table 1 motor, Ω = 200 rad/s held, v_dq =
+/// (−20, 80) V from zero current, 5 ms) integrated with h = 20 µs / `substeps`, worst |Δi| [A]
+/// against the exact solution (`evtraction_tests::exact_dq_current`) at every 20 µs period end.
+/// The voltage is constant in the rotor frame, so both schemes integrate the same thing here.
+fn open_loop_error(substeps: u32) -> f64 {
+    let motor = MotorParams::default();
+    let m = Machine::new(motor, MechParams::default()).expect("Table 1 parameters are valid");
+    let (w_e, v) = (motor.p() * 200.0, pmsm::Dq::new(-20.0, 80.0));
+    let h = TS / f64::from(substeps);
+    let mut psi = pmsm::Dq::new(motor.flux_pm_wb, 0.0);
+    let mut worst: f64 = 0.0;
+    for k in 0..250u32 {
+        for j in 0..substeps {
+            let t0 = f64::from(k) * TS + f64::from(j) * h;
+            psi = rk4_step(&psi, t0, h, |_, p| m.flux_derivative(*p, v, w_e));
+        }
+        let i = m.current_dq(psi);
+        let (d, q) = evtraction_tests::exact_dq_current(&motor, w_e, v.d, v.q, f64::from(k + 1) * TS);
+        worst = worst.max((i.d - d).abs()).max((i.q - q).abs());
+    }
+    worst
+}
+
 fn main() {
     let steps = arg("--steps", STEPS).max(1);
     let substeps = arg("--substeps", 4).max(1);
+    if std::env::args().any(|a| a == "--openloop") {
+        println!(
+            "{{\"engine\":\"evtraction\",\"case\":\"openloop\",\"solver\":\"rk4x{substeps}\",\"max_abs_error_a\":{:e}}}",
+            open_loop_error(substeps)
+        );
+        return;
+    }
     let repeats = arg("--repeats", 5).max(1);
     let fast = std::env::args().any(|a| a == "--fast");
     let m =

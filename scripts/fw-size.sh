@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# Builds the firmware probe crates/fw (one f32 DTNC drive-controller step: MRAS + flux estimator +
+# Builds the firmware crates/fw (one f32 DTNC drive-controller step: MRAS + flux estimator +
 # SMC + MTPA + MLP; and one f32 master-slave pair step, dtc::pair) for thumbv7em-none-eabihf in
-# release (opt-level "s", fat LTO, panic=abort) and prints its .text/.rodata/.data/.bss sizes, the
+# release (opt-level 2, fat LTO, panic=abort) and prints its .text/.rodata/.data/.bss sizes, the
 # static RAM, the code each step reaches (and what the pair step adds), and whether soft-float
 # double routines (__adddf3, __muldf3, __aeabi_d*) or allocator code are linked or reachable from
 # a step. Prints "SKIPPED: …" and exits 0

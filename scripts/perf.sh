@@ -26,7 +26,7 @@ echo "== criterion benchmarks"
 log=$(mktemp)
 for p in evtraction-benches fastlibm nn observer vehicle; do
   echo "   cargo bench -p $p"
-  if ! cargo bench -p "$p" "${quick[@]}" >"$log" 2>&1; then
+  if ! cargo bench -p "$p" --bench '*' "${quick[@]}" >"$log" 2>&1; then
     tail -n 40 "$log" >&2
     exit 1
   fi

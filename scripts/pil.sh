@@ -1,11 +1,13 @@
 #!/usr/bin/env bash
 # Processor-in-the-loop check: a 0.05 s Test 1 (windows [0.02, 0.03) and [0.04, 0.05) s, load
 # step at 0.035 s) with the controller on the firmware image under QEMU mps2-an386, for the
-# paper configuration (dtnc + MRAS) and for dtc, each compared with the host f32 run
-# (--set control.precision=f32): the trace digests must be equal. Prints the target's
+# paper configuration (dtnc + MRAS) and for dtc, and a 0.02 s Test 2-HS (flying start, encoder;
+# windows inside it) with both inverters' master-slave pair drives on the target (the paper
+# variant, sensorless, is the PIL test of tests/precision.rs); each compared with the host f32
+# run (--set control.precision=f32): the trace digests must be equal. Prints the target's
 # instruction counts and peak stack. Usage: scripts/pil.sh [--install] (--install: apt-get
 # qemu-system-arm quietly if missing; scripts/test.sh installs it earlier). The image comes from
-# scripts/fw-size.sh (run first). Prints "SKIPPED: …" and exits 0 without the emulator.
+# scripts/fw-size.sh (run first). Prints "SKIPPED: ..." and exits 0 without the emulator.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -40,6 +42,23 @@ for c in dtnc dtc; do
     echo "$c PIL digest $d_pil = host f32 digest: OK"
   else
     echo "$c PIL digest ${d_pil:-none} != host f32 digest ${d_host:-none}: FAIL"
+    fail=1
+  fi
+done
+SHORT2=(--set scenario.t_end_s=0.02 --set "scenario.straight_window_s=[0.01,0.02]"
+        --set "scenario.turn_windows_s=[[0.01,0.015],[0.015,0.02]]")
+for c in hs:encoder; do
+  v=${c%%:*}; src=${c##*:}
+  pil=$("$BIN" test2 --pil qemu --variant "$v" --set "control.speed_source=$src" "${SHORT2[@]}" --out "$OUT/pil2-$v")
+  host=$("$BIN" test2 --variant "$v" --set "control.speed_source=$src" "${SHORT2[@]}" \
+         --set control.precision=f32 --out "$OUT/host2-$v")
+  d_pil=$(awk '/^trace_sha256/ { print $2 }' <<<"$pil")
+  d_host=$(awk '/^trace_sha256/ { print $2 }' <<<"$host")
+  grep '^target:' <<<"$pil" | sed "s/^/test2 $v $src /"
+  if [ -n "$d_pil" ] && [ "$d_pil" = "$d_host" ]; then
+    echo "test2 $v $src PIL digest $d_pil = host f32 digest: OK"
+  else
+    echo "test2 $v $src PIL digest ${d_pil:-none} != host f32 digest ${d_host:-none}: FAIL"
     fail=1
   fi
 done

@@ -46,7 +46,9 @@ EVTRACTION_FUZZ_CASES=200 cargo test --workspace --all-targets
 cargo test --workspace --doc
 
 step "fuzz: config + --set, weights document, sweep file (proptest, corpus replayed first)"
-cargo test -p sim-cli --test fuzz -- --nocapture 2>&1 | tee target/fuzz.log | grep -E '^fuzz |test result'
+# --workspace (not -p sim-cli) keeps the workspace's feature set, so the test binary of the
+# previous step is reused instead of rebuilt.
+cargo test --workspace --test fuzz -- --nocapture 2>&1 | tee target/fuzz.log | grep -E '^fuzz |test result'
 grep -q 'test result: ok' target/fuzz.log
 
 step "processor-in-the-loop: firmware on QEMU mps2-an386 vs host f32 (0.05 s Test 1)"

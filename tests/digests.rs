@@ -16,8 +16,8 @@ use serde_json::Value;
 const DIGESTS: [(&str, &str); 4] = [
     ("test1_paper", "49798fdd72e658c36b5e8545d7c217ac7b21df44dc7d906d1548b2c683fc3726"),
     ("test1_dtc_encoder", "0eddcfac3d1cb4d96ba6e3574941bf75478c080d9bb091f21b28288c58b66ff9"),
-    ("test2_paper", "5f9a7cfc259bdaacd20ec117ac61db3551eaf63738521785fb66566616780f77"),
-    ("test2_hs", "1821705027c371f433999656b5892f0e1d796040eb766d1a2af3b7bcec195fdb"),
+    ("test2_paper", "146137abcc26045442b97ff6d93e2eb102dd0fca98551a28bca3d5fea2fdf253"),
+    ("test2_hs", "e98c02d58bbe615361b1a5e05af19859d2ea92dff0cea7afa5884c8b120cd1f9"),
 ];
 
 /// `fast` integrator (the default): (name, sha256 of the full trace byte stream). Its metrics are
@@ -25,8 +25,8 @@ const DIGESTS: [(&str, &str); 4] = [
 pub(crate) const DIGESTS_FAST: [(&str, &str); 4] = [
     ("test1_paper", "359b995b68896397b5f9af10b63eaca5bffc7209a38df025e25207d3c97b9ce8"),
     ("test1_dtc_encoder", "5c60a691d330c3b64b46ff08167ed1ba03d0be08dc6bcafe45037719e059e2b2"),
-    ("test2_paper", "4daeb9d17f53ddaaa3402c3e71e9cc38983845f915debcadc3fa5aac12e8a3fa"),
-    ("test2_hs", "647e8eeceba75dfd36fd5b88e039398108262e004cd1fc0adc1ade1fba79b5d8"),
+    ("test2_paper", "b58ac269d825fe5187108d8b09100f702395c62eb5c1fa6e5260e4bf3e0ef1c8"),
+    ("test2_hs", "55a0a5efe49b820b8345fdf5d618f93e34f513249befbaabde1182675c0e99d0"),
 ];
 
 fn pinned(name: &str, scheme: Scheme) -> &'static str {

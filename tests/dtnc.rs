@@ -52,7 +52,7 @@ fn small_training_is_bit_reproducible() {
 }
 
 fn check_holds(cfg: Test1Config) {
-    let (m, _) = test1::run(cfg).unwrap();
+    let (m, _) = test1::run(cfg.clone()).unwrap();
     for w in [m.windows.pre, m.windows.post] {
         assert!(
             (w.speed_mean_rad_s - 400.0).abs() <= 2.0,

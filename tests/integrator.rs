@@ -67,7 +67,7 @@ fn open_loop_currents_of_the_fast_scheme_are_within_1e_8_amp_of_the_exact_soluti
         for (n_sub, cases) in [(4, &cases4[..]), (2, &cases2[..])] {
             for &(w, vd, vq) in cases {
                 let cfg = OpenLoopConfig {
-                    motor,
+                    motor: evtraction::config::MotorConfig::linear(motor),
                     speed_mech_rad_s: w,
                     vd_v: vd,
                     vq_v: vq,
@@ -173,7 +173,7 @@ fn scheme_is_read_from_toml_and_overrides_in_every_scenario() {
 
 /// The Test 2 metrics vehicle Decision 11 compares, with their tolerances and whether the
 /// tolerance is relative: (name, value, tolerance, relative).
-fn test2_table(m: &evtraction::test2::Test2Metrics) -> Vec<(String, f64, f64, bool)> {
+pub(crate) fn test2_table(m: &evtraction::test2::Test2Metrics) -> Vec<(String, f64, f64, bool)> {
     let straight = m.straight.as_ref().expect("a full Test 2 reaches the straight window");
     let mut t = vec![("straight speed".to_string(), straight.speed_mean_mps, 1e-3, true)];
     for (j, turn) in m.turns.iter().enumerate() {

@@ -46,7 +46,7 @@ fn test1_with_dead_time_and_drops_closes_the_energy_balance() {
 fn dead_time_changes_the_run_and_the_default_is_the_ideal_inverter() {
     let d = Test1Config::default();
     assert!(d.inverter.is_ideal());
-    assert!(Test1Sim::new(d).unwrap().inverter_energy().is_none());
+    assert!(Test1Sim::new(d.clone()).unwrap().inverter_energy().is_none());
     // The paper configuration prints as before (the non-idealities are left out while 0).
     assert!(!evtraction::config::to_toml(&d).contains("dead_time_s"));
     let run = |c: Test1Config| {
@@ -70,4 +70,58 @@ fn invalid_or_unsupported_non_idealities_name_the_field() {
     let mut t2 = evtraction::test2::Test2Config::default();
     t2.inverter.diode_vf_v = 0.9;
     assert!(t2.validate().unwrap_err().to_string().contains("inverter.diode_vf_v"));
+}
+
+/// The figure scenario of docs/INVERTER.md (DTC, encoder, Ω* = 40 rad/s, 5 N·m), shortened to
+/// 0.2 s, with t_d = 2 µs: the controller's dead-time compensation t̂_d = t_d removes most of the
+/// flux estimator's drift, so the phase current falls back towards the ideal inverter's and the
+/// speed holds.
+#[test]
+fn dead_time_compensation_restores_the_low_speed_current() {
+    let cfg = |td: f64, tc: f64| {
+        let mut c = Test1Config::default();
+        c.control.controller = ControllerKind::Dtc;
+        c.control.speed_source = evtraction::config::SpeedSource::Encoder;
+        c.control.dead_time_compensation_s = tc;
+        c.inverter.dead_time_s = td;
+        let s = &mut c.scenario;
+        s.t_end_s = 0.2;
+        s.speed_ref_rad_s = 40.0;
+        s.load_step_s = 0.1;
+        s.load_initial_nm = 5.0;
+        s.load_final_nm = 5.0;
+        (s.window_pre_s, s.window_post_s) = s.default_windows();
+        c
+    };
+    let post = |c: Test1Config| evtraction::test1::run(c).unwrap().0.windows.post;
+    let (ideal, raw, comp) = (post(cfg(0.0, 0.0)), post(cfg(2e-6, 0.0)), post(cfg(2e-6, 2e-6)));
+    eprintln!(
+        "I_rms ideal {:.2} A, t_d = 2 µs {:.2} A, compensated {:.2} A; speed {:.2} / {:.2} / {:.2} rad/s",
+        ideal.phase_current_rms_a,
+        raw.phase_current_rms_a,
+        comp.phase_current_rms_a,
+        ideal.speed_mean_rad_s,
+        raw.speed_mean_rad_s,
+        comp.speed_mean_rad_s
+    );
+    assert!(raw.phase_current_rms_a > 4.0 * ideal.phase_current_rms_a, "{raw:?}");
+    assert!(comp.phase_current_rms_a < 1.3 * ideal.phase_current_rms_a, "{comp:?}");
+    assert!((comp.speed_mean_rad_s - 40.0).abs() < 0.4, "{comp:?}");
+    // Off by default and left out of the printed config.
+    let d = Test1Config::default();
+    assert_eq!(d.control.dead_time_compensation_s, 0.0);
+    assert!(!evtraction::config::to_toml(&d).contains("dead_time_compensation_s"));
+}
+
+#[test]
+fn invalid_dead_time_compensation_names_the_field() {
+    for (toml, why) in [
+        ("[control]\ndead_time_compensation_s = -1e-6\n", "must be in"),
+        ("[control]\ndead_time_compensation_s = 1e-5\n", "must be in"),
+        ("[control]\ndead_time_compensation_s = 1e-6\nprecision = \"f32\"\n", "f64 controller"),
+    ] {
+        let c: Test1Config = evtraction::config::load_toml(toml, &[]).unwrap();
+        let e = c.validate().unwrap_err().to_string();
+        assert!(e.contains("control.dead_time_compensation_s") && e.contains(why), "{toml}: {e}");
+    }
 }

@@ -33,7 +33,7 @@ fn matches_exact_solution_across_speeds_voltages_and_presets() {
             (518.0, 0.0, 230.0),
         ] {
             let cfg = OpenLoopConfig {
-                motor,
+                motor: evtraction::config::MotorConfig::linear(motor),
                 speed_mech_rad_s: w,
                 vd_v: vd,
                 vq_v: vq,

@@ -5,7 +5,11 @@ use evtraction::robustness;
 
 /// Measured: the pure integrator loses synchronism with any R_s error (the spec predicts R_s +10 %),
 /// sensored `Hybrid` tolerates ±30 %, sensorless `Hybrid` does not survive an R_s error at start-up.
-const LOST: [(&str, &str, &str); 9] = [
+/// Uncompensated dead time with the device drops: t_d = 0.5 µs holds everywhere; from 1 µs the pure
+/// integrator (either speed source) and the sensorless `Hybrid` lose hold during the start-up, where
+/// the dead-time error is large next to the back-EMF; the sensored `Hybrid` holds up to 2 µs.
+/// With the controller's dead-time compensation every mode holds t_d = 2 µs.
+const LOST: [(&str, &str, &str); 15] = [
     ("encoder", "pure", "rs x0.7"),
     ("encoder", "pure", "rs x1.1"),
     ("encoder", "pure", "rs x1.3"),
@@ -15,14 +19,22 @@ const LOST: [(&str, &str, &str); 9] = [
     ("mras", "hybrid", "rs x0.7"),
     ("mras", "hybrid", "rs x1.1"),
     ("mras", "hybrid", "rs x1.3"),
+    ("encoder", "pure", "td 1 us + drops"),
+    ("encoder", "pure", "td 2 us + drops"),
+    ("mras", "pure", "td 1 us + drops"),
+    ("mras", "pure", "td 2 us + drops"),
+    ("mras", "hybrid", "td 1 us + drops"),
+    ("mras", "hybrid", "td 2 us + drops"),
 ];
 
 #[test]
 fn robustness_outcomes_are_pinned() {
     let mut base = Test1Config::default();
     base.control.controller = evtraction::config::ControllerKind::Dtc;
-    let results = robustness::run(&base, |_, _, _| {}).unwrap();
-    assert_eq!(results.len(), 52);
+    let map =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/flux-maps/table1-saturated.csv");
+    let results = robustness::run_with_map(&base, &map.to_string_lossy(), |_, _, _| {}).unwrap();
+    assert_eq!(results.len(), 72);
     let mut lost: Vec<(&str, &str, &str)> = results
         .iter()
         .filter(|r| !r.held)
@@ -44,5 +56,5 @@ fn robustness_outcomes_are_pinned() {
         assert!(m.observer.pre.speed_error_rms_rad_s.is_finite());
     }
     let md = robustness::markdown(&results);
-    assert_eq!(md.lines().count(), 54);
+    assert_eq!(md.lines().count(), 74);
 }

@@ -35,7 +35,7 @@ fn check_window(w: &evtraction::metrics::WindowMetrics, load: f64, cfg: &Test1Co
 #[test]
 fn test1_encoder_dtc_meets_acceptance() {
     let cfg = dtc_encoder();
-    let (m, trace) = test1::run(cfg).unwrap();
+    let (m, trace) = test1::run(cfg.clone()).unwrap();
     check_window(&m.windows.pre, 15.0, &cfg);
     check_window(&m.windows.post, 20.0, &cfg);
     let s = serde_json::to_value(m.speed).unwrap();
@@ -63,8 +63,8 @@ fn same_config_same_digest_and_changed_config_changes_it() {
     cfg.scenario.t_end_s = 0.05;
     cfg.scenario.window_pre_s = [0.02, 0.03];
     cfg.scenario.window_post_s = [0.04, 0.05];
-    let (a, _) = test1::run(cfg).unwrap();
-    let (b, _) = test1::run(cfg).unwrap();
+    let (a, _) = test1::run(cfg.clone()).unwrap();
+    let (b, _) = test1::run(cfg.clone()).unwrap();
     assert_eq!(a.trace_sha256, b.trace_sha256);
     cfg.control.torque_band_nm = 0.4;
     let (c, _) = test1::run(cfg).unwrap();
@@ -89,7 +89,7 @@ const GOLDEN_SHORT: &str = "2866b090659b95424360b880bbecebc6eb06f77c807afe65c036
 fn test1_sensorless_mras_meets_acceptance_and_is_close_to_encoder() {
     let mut cfg = dtc_encoder();
     cfg.control.speed_source = SpeedSource::Mras;
-    let (m, _) = test1::run(cfg).unwrap();
+    let (m, _) = test1::run(cfg.clone()).unwrap();
     check_window(&m.windows.pre, 15.0, &cfg);
     check_window(&m.windows.post, 20.0, &cfg);
     for o in [m.observer.pre, m.observer.post] {

@@ -50,7 +50,7 @@ pub(crate) fn paper() -> &'static Run {
 }
 
 /// `test2.paper` with the encoder speed source.
-fn paper_encoder() -> &'static Run {
+pub(crate) fn paper_encoder() -> &'static Run {
     static RUN: OnceLock<Run> = OnceLock::new();
     cached(&RUN, Variant::Paper, SpeedSource::Encoder)
 }
@@ -62,7 +62,7 @@ pub(crate) fn hs() -> &'static Run {
 }
 
 /// `test2.hs` with the encoder speed source.
-fn hs_encoder() -> &'static Run {
+pub(crate) fn hs_encoder() -> &'static Run {
     static RUN: OnceLock<Run> = OnceLock::new();
     cached(&RUN, Variant::Hs, SpeedSource::Encoder)
 }
@@ -168,6 +168,7 @@ fn pair_bench(loads: [f64; 2], initial_master: usize, source: PairSpeedSource) -
         zero_vector: dtc::ZeroVectorMode::MinSwitching,
         mras: ObserverConfig::default().params(&motor, ts, 0.0),
         speed_source: source,
+        speed_observer: None,
         rule: MasterRule::LoadAngle,
         angle_hysteresis_rad: 1f64.to_radians(),
         speed_hysteresis_rad_s: 0.05,
@@ -310,16 +311,36 @@ fn test2_master_selection_is_calm() {
     }
 }
 
-/// Vehicle Decision 10 (speed-loop inertia J_loop = 35.06 kg·m² at road speed): in Test 2-HS the
-/// torque command is steady in the straight (σ(T*) ≤ 1 N·m with the encoder, no limit cycle of the
-/// lightly damped wheel mode), and the speed holds 20 m/s.
+/// Vehicle Decision 10 (speed-loop inertia J_loop = 35.06 kg·m² at road speed), in both variants,
+/// encoder and sensorless: the torque command is steady in the straight, σ(T*) ≤ 1 N·m (sensorless
+/// Test 2-HS: 10.1 N·m with the MRAS speed straight into the loop, 0.07 N·m with the mechanical
+/// speed observer, the default), and it has no limit cycle: T*'s largest spectral line holds less
+/// than half of its variance, or it is the forced line of the DTC's sector ripple at 6 f_e (it
+/// follows the speed: 15, 19, 24 Hz at 1.5, 2, 2.5 m/s), not a loop oscillation. Test 2-HS holds
+/// 20 m/s.
 #[test]
-fn test2_hs_speed_loop_has_no_limit_cycle() {
-    let (m, _) = hs_encoder();
-    for sd in m.straight.unwrap().torque_ref_std_nm {
-        assert!(sd <= 1.0, "σ(T*) = {sd} N·m: {:?}", m.straight);
+fn test2_speed_loop_is_steady_and_has_no_limit_cycle() {
+    for (name, (m, _)) in [
+        ("paper encoder", paper_encoder()),
+        ("paper sensorless", paper()),
+        ("hs encoder", hs_encoder()),
+        ("hs sensorless", hs()),
+    ] {
+        let s = m.straight.unwrap();
+        for side in 0..2 {
+            let (sd, f, frac) =
+                (s.torque_ref_std_nm[side], s.torque_ref_peak_hz[side], s.torque_ref_peak_fraction[side]);
+            assert!(sd <= 1.0, "{name}: σ(T*) = {sd} N·m: {s:?}");
+            assert!(
+                frac < 0.5 || (f - s.sector_rate_hz).abs() <= 1.0,
+                "{name}: a line at {f} Hz holds {frac} of T*'s variance (sector rate {} Hz)",
+                s.sector_rate_hz
+            );
+        }
+        if m.variant == "hs" {
+            assert!((s.speed_mean_mps - 20.0).abs() < 0.02, "{name}: {s:?}");
+        }
     }
-    assert!((m.straight.unwrap().speed_mean_mps - 20.0).abs() < 0.02, "{:?}", m.straight.unwrap());
 }
 
 /// Vehicle §6.5 #15: no swing-mode growth in any of the four runs — the slave speed difference
@@ -352,7 +373,7 @@ fn test2_no_swing_mode_growth() {
 /// `shared_inverter_side_relaxation.csv` (12.18/10.59 N·m at 200 s) within 0.3 N·m.
 #[test]
 #[ignore = "long: 200 s of simulated time"]
-fn test2_straight_split_relaxes_toward_the_locked_split() {
+fn test2_straight_split_relaxation_toward_the_locked_split() {
     let mut cfg = Test2Config::preset(Variant::Paper);
     cfg.control.speed_source = SpeedSource::Encoder;
     cfg.scenario.peak_steer_rad = Some(0.0);

@@ -88,13 +88,52 @@ def run(solver: str, level: str, steps: int) -> dict:
     return out
 
 
+def open_loop_error(solver: str) -> dict:
+    """GEM's open-loop error against the exact solution: its PMSM electrical ODE (the one its
+    physical system integrates) on the reference case of evtraction's plant_1s --openloop
+    (Omega = 200 rad/s held, u_dq = (-20, 80) V from zero current, 5 ms), stepped at tau = 20 us with
+    the chosen GEM solver exactly as `physical_system.simulate` calls it (set_f_params, then
+    integrate to the next period end); worst |delta i| [A] at the 250 period ends against
+    i(t) = i_ss + expm(M t)(i_0 - i_ss)."""
+    from scipy.linalg import expm
+    from gym_electric_motor.physical_systems.electric_motors import PermanentMagnetSynchronousMotor
+
+    mp = dict(p=3, r_s=0.45, l_d=0.54e-3, l_q=1.05e-3, psi_p=0.148, j_rotor=0.01)
+    motor = PermanentMagnetSynchronousMotor(motor_parameter=mp)
+    omega, u = 200.0, np.array([-20.0, 80.0])
+    ode = {"euler": solvers.EulerSolver(), "scipy": solvers.ScipyOdeSolver()}[solver]
+    ode.set_system_equation(lambda t, y, u_dq: motor.electrical_ode(y, u_dq, omega))
+    ode.set_initial_value(np.zeros(3), 0.0)
+    w = mp["p"] * omega
+    m = np.array([[-mp["r_s"] / mp["l_d"], w * mp["l_q"] / mp["l_d"]], [-w * mp["l_d"] / mp["l_q"], -mp["r_s"] / mp["l_q"]]])
+    c = np.array([u[0] / mp["l_d"], (u[1] - w * mp["psi_p"]) / mp["l_q"]])
+    iss = np.linalg.solve(m, -c)
+    worst = 0.0
+    for k in range(250):
+        ode.set_f_params(u)
+        y = ode.integrate((k + 1) * TS)
+        exact = iss + expm(m * (k + 1) * TS) @ (-iss)
+        worst = max(worst, abs(y[0] - exact[0]), abs(y[1] - exact[1]))
+    return {
+        "engine": "gym-electric-motor " + getattr(gem, "__version__", "3.0.3"),
+        "case": "openloop",
+        "solver": solver,
+        "max_abs_error_a": worst,
+    }
+
+
 def main() -> int:
     warnings.filterwarnings("ignore")  # gymnasium's passive checker: obs outside the (normalised) space
     ap = argparse.ArgumentParser()
     ap.add_argument("--steps", type=int, default=STEPS)
     ap.add_argument("--solvers", default="euler,scipy")
     ap.add_argument("--levels", default="env.step,simulate")
+    ap.add_argument("--openloop", action="store_true", help="print the open-loop errors only")
     a = ap.parse_args()
+    if a.openloop:
+        for solver in a.solvers.split(","):
+            print(json.dumps(open_loop_error(solver)), flush=True)
+        return 0
     for solver in a.solvers.split(","):
         for level in a.levels.split(","):
             print(json.dumps(run(solver, level, a.steps)), flush=True)

@@ -2,9 +2,12 @@
 
 Times, in one process: (1) one ``evtraction/IPMSM-DTC-v0`` environment made with
 ``gymnasium.make`` (wrappers included: OrderEnforcing, PassiveEnvChecker) stepping the fixed
-switching sequence of gem_step.py; (2) ``evtraction_rs.envs.VectorEnv`` with 64 environments, one
-and two threads; (3) ``snapshot()`` + ``restore()`` of that environment from Python (trace off).
-Prints one JSON line per measurement.
+switching sequence of gem_step.py, with the built-in selector on and off; (2)
+``evtraction_rs.envs.VectorEnv`` with 64 environments, one and two threads, selector on and off,
+with the split of the wall time into the native stepping loop (GIL released) and the rest
+(Python, argument conversion, array allocation), and with two RK4 sub-steps per period instead of
+four (``integrator.n_sub = 2``, still below GEM's integration error); (3) ``snapshot()`` + ``restore()`` of that
+environment from Python (trace off). Prints one JSON line per measurement.
 """
 
 import argparse
@@ -24,32 +27,42 @@ def action(k: int) -> int:
     return ACTIVE[(k // 40) % 6] if k % 4 == 0 else 0
 
 
-def kwargs(steps):
-    return dict(episode_steps=steps + 1, current_limit_a=1e9, speed_limit_rad_s=1e9, random_reference=False)
+def kwargs(steps, selector=True):
+    return dict(episode_steps=steps + 1, current_limit_a=1e9, speed_limit_rad_s=1e9, random_reference=False,
+                builtin_selector=selector)
 
 
-def single(steps: int) -> dict:
-    env = gym.make("evtraction/IPMSM-DTC-v0", **kwargs(steps))
+def single(steps: int, selector: bool = True) -> dict:
+    env = gym.make("evtraction/IPMSM-DTC-v0", **kwargs(steps, selector))
     env.reset(seed=0)
     acts = [action(k) for k in range(steps)]
     t0 = time.perf_counter()
     for a in acts:
         env.step(a)
     dt = time.perf_counter() - t0
-    return {"engine": "evtraction_rs " + evtraction_rs.__version__, "level": "gymnasium.make env.step",
+    level = "gymnasium.make env.step" + ("" if selector else ", builtin_selector=False")
+    return {"engine": "evtraction_rs " + evtraction_rs.__version__, "level": level,
             "steps": steps, "seconds": round(dt, 6), "steps_per_s": round(steps / dt, 1)}
 
 
-def vector(steps: int, n: int, threads: int) -> dict:
-    v = evtraction_rs.envs.VectorEnv("evtraction/IPMSM-DTC-v0", num_envs=n, threads=threads, **kwargs(steps))
+def vector(steps: int, n: int, threads: int, selector: bool = True, n_sub: int | None = None) -> dict:
+    extra = {} if n_sub is None else {"integrator": {"n_sub": n_sub}}
+    v = evtraction_rs.envs.VectorEnv("evtraction/IPMSM-DTC-v0", num_envs=n, threads=threads,
+                                     **kwargs(steps, selector), **extra)
     v.reset(seed=0)
     acts = [np.full(n, action(k), dtype=np.int64) for k in range(steps)]
     t0 = time.perf_counter()
     for a in acts:
         v.step(a)
     dt = time.perf_counter() - t0
-    return {"engine": "evtraction_rs " + evtraction_rs.__version__, "level": f"VectorEnv {n} envs, {threads} thread(s)",
-            "steps": steps * n, "seconds": round(dt, 6), "steps_per_s": round(steps * n / dt, 1)}
+    native = v._core.native_seconds
+    level = f"VectorEnv {n} envs, {threads} thread(s)" + ("" if selector else ", builtin_selector=False")
+    if n_sub is not None:
+        level += f", integrator.n_sub={n_sub}"
+    return {"engine": "evtraction_rs " + evtraction_rs.__version__, "level": level,
+            "steps": steps * n, "seconds": round(dt, 6), "steps_per_s": round(steps * n / dt, 1),
+            "native_s": round(native, 6), "per_call_us": round(dt / steps * 1e6, 2),
+            "per_call_outside_native_us": round((dt - native) / steps * 1e6, 2)}
 
 
 def snapshot(reps: int) -> dict:
@@ -72,8 +85,12 @@ def main() -> None:
     ap.add_argument("--vec-steps", type=int, default=2_000)
     a = ap.parse_args()
     print(json.dumps(single(a.steps)), flush=True)
+    print(json.dumps(single(a.steps, selector=False)), flush=True)
     for th in (1, 2):
-        print(json.dumps(vector(a.vec_steps, 64, th)), flush=True)
+        for sel in (True, False):
+            print(json.dumps(vector(a.vec_steps, 64, th, sel)), flush=True)
+    # RK4 x 2 per period (10 µs) is already more accurate than GEM's scipy solver (PERFORMANCE.md).
+    print(json.dumps(vector(a.vec_steps, 64, 1, False, n_sub=2)), flush=True)
     print(json.dumps(snapshot(50_000)), flush=True)
 
 

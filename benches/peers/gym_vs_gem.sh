@@ -23,11 +23,13 @@ echo "== venv + gym-electric-motor 3.0.3 in $work"
   gym-electric-motor==3.0.3 gymnasium==1.4.0 numpy==2.4.6 scipy==1.17.1 matplotlib==3.11.2
 
 echo "== running"
+echo "load before: $(uptime)"
 {
   "$work/venv/bin/python" benches/peers/gem_step.py --steps "$GEM_STEPS" --solvers scipy --levels env.step
   "$EVT" benches/peers/gym_step.py
   "$work/venv/bin/python" benches/peers/gem_step.py --steps "$GEM_STEPS" --solvers scipy --levels env.step
 } | tee "$work/results.jsonl"
+echo "load after: $(uptime)"
 
 "$PY" - "$work/results.jsonl" <<'PYEOF'
 import json, sys
@@ -38,7 +40,11 @@ g = sum(r["steps_per_s"] for r in gem) / len(gem)
 print()
 print(f"GEM Finite-SC-PMSM-v0 env.step (scipy, mean of {len(gem)} runs before/after ours): {g:,.0f} steps/s")
 for r in ours:
-    print(f"{r['level']:<40} {r['steps_per_s']:>14,.0f} steps/s   {r['steps_per_s'] / g:>8,.1f}x GEM")
+    split = ""
+    if "native_s" in r:
+        split = (f"   per call {r['per_call_us']:.1f} µs, of which outside the native loop "
+                 f"{r['per_call_outside_native_us']:.1f} µs")
+    print(f"{r['level']:<62} {r['steps_per_s']:>12,.0f} steps/s {r['steps_per_s'] / g:>8,.1f}x GEM{split}")
 for r in rows:
     if "us_per_pair" in r:
         print(f"{r['level']:<40} {r['us_per_pair']:.3f} µs")

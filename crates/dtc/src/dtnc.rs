@@ -10,6 +10,7 @@
 
 use crate::controller::{HysteresisTable, SwitchSelector};
 use nn::{AngleEncoding, AnyMlp, InputScaling, Mlp, OUTPUTS};
+use numerics::Kernels;
 use pmsm::inverter::SwitchState;
 use pmsm::math::{Real, wrap_pi};
 
@@ -82,7 +83,12 @@ pub fn duty<T: Real>(y: T) -> T {
 /// A DTNC network used as switching controller: encode, forward, decide (spec §7.1, §7.2).
 pub trait DtncNet<T: Real> {
     /// Raw network outputs y (estimates of S_a, S_b, S_c) for e_T [N·m], e_ψ [Wb], θ_s [rad].
-    fn outputs(&self, e_t: T, e_psi: T, theta_s: T) -> [T; OUTPUTS];
+    fn outputs(&self, e_t: T, e_psi: T, theta_s: T) -> [T; OUTPUTS] {
+        self.outputs_with(e_t, e_psi, theta_s, Kernels::Libm)
+    }
+
+    /// [`DtncNet::outputs`] with the chosen f64 eˣ kernels of the logsigs ([`Kernels`]).
+    fn outputs_with(&self, e_t: T, e_psi: T, theta_s: T, kernels: Kernels) -> [T; OUTPUTS];
 
     /// Switch state S(k) (spec §7.1): [`threshold`] of the outputs.
     #[inline]
@@ -99,17 +105,17 @@ pub trait DtncNet<T: Real> {
 
 impl<T: Real, const NI: usize> DtncNet<T> for Mlp<T, NI> {
     #[inline]
-    fn outputs(&self, e_t: T, e_psi: T, theta_s: T) -> [T; OUTPUTS] {
-        self.forward(encode(self.scaling(), e_t, e_psi, theta_s))
+    fn outputs_with(&self, e_t: T, e_psi: T, theta_s: T, kernels: Kernels) -> [T; OUTPUTS] {
+        self.forward_with(encode(self.scaling(), e_t, e_psi, theta_s), kernels)
     }
 }
 
 impl<T: Real> DtncNet<T> for AnyMlp<T> {
     #[inline]
-    fn outputs(&self, e_t: T, e_psi: T, theta_s: T) -> [T; OUTPUTS] {
+    fn outputs_with(&self, e_t: T, e_psi: T, theta_s: T, kernels: Kernels) -> [T; OUTPUTS] {
         match self {
-            Self::Raw(n) => n.outputs(e_t, e_psi, theta_s),
-            Self::SinCos(n) => n.outputs(e_t, e_psi, theta_s),
+            Self::Raw(n) => n.outputs_with(e_t, e_psi, theta_s, kernels),
+            Self::SinCos(n) => n.outputs_with(e_t, e_psi, theta_s, kernels),
         }
     }
 }
@@ -119,12 +125,18 @@ impl<T: Real> DtncNet<T> for AnyMlp<T> {
 pub struct NeuralSelector<T> {
     net: AnyMlp<T>,
     last: [T; 3],
+    kernels: Kernels,
 }
 
 impl<T: Real> NeuralSelector<T> {
-    /// Wraps a trained network.
+    /// Wraps a trained network (libm's eˣ; see [`NeuralSelector::set_kernels`]).
     pub fn new(net: AnyMlp<T>) -> Self {
-        Self { net, last: [T::ZERO; 3] }
+        Self { net, last: [T::ZERO; 3], kernels: Kernels::Libm }
+    }
+    /// The f64 eˣ kernels of the logsigs: [`Kernels::Libm`] (default, the `reference` scheme) or
+    /// [`Kernels::Own`] (the `fast` scheme). f32 networks ignore it.
+    pub fn set_kernels(&mut self, kernels: Kernels) {
+        self.kernels = kernels;
     }
     /// The network.
     pub fn net(&self) -> &AnyMlp<T> {
@@ -144,7 +156,7 @@ impl<T: Real> NeuralSelector<T> {
 impl<T: Real> SwitchSelector<T> for NeuralSelector<T> {
     #[inline]
     fn select(&mut self, e_t: T, e_psi: T, theta_s: T, _prev: SwitchState) -> SwitchState {
-        self.last = self.net.outputs(e_t, e_psi, theta_s);
+        self.last = self.net.outputs_with(e_t, e_psi, theta_s, self.kernels);
         threshold(self.last)
     }
 }
@@ -169,6 +181,13 @@ impl<T: Real> SwitchSelector<T> for Selector<T> {
 }
 
 impl<T: Real> Selector<T> {
+    /// Sets the f64 eˣ kernels of a neural selector ([`NeuralSelector::set_kernels`]); the table
+    /// uses none.
+    pub fn set_kernels(&mut self, kernels: Kernels) {
+        if let Self::Neural(s) = self {
+            s.set_kernels(kernels);
+        }
+    }
     /// The comparator states (c_ψ, c_T) when the table is in use.
     pub fn comparator_states(&self) -> Option<(u8, i8)> {
         match self {

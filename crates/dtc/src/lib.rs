@@ -7,6 +7,8 @@
 //! * [`sector`]: sector detection, §3.4;
 //! * [`switching_table`]: the Takahashi table with both zero-vector modes, §3.5;
 //! * [`mtpa`]: T* → MTPA currents → ψ*, base speed and end-of-MTPA, §4;
+//! * [`field_weakening`]: the voltage limit, MTPV and the flux/torque references above base
+//!   speed (beyond the paper, off by default);
 //! * [`speed_controller`]: the sliding-mode speed loop with anti-windup and the reference profiles, §6;
 //! * [`controller`]: the composition in the order of §3.7;
 //! * [`link`]: the controller as deployed (MRAS + drive) and the processor-in-the-loop frames;
@@ -21,6 +23,7 @@ extern crate std;
 
 pub mod controller;
 pub mod dtnc;
+pub mod field_weakening;
 pub mod flux_estimator;
 pub mod hysteresis;
 pub mod link;
@@ -31,9 +34,11 @@ pub mod speed_controller;
 pub mod switching_table;
 
 pub use controller::{
-    DriveController, DriveInputs, DriveOutput, DriveSettings, HysteresisTable, SwitchSelector,
+    DriveController, DriveInputs, DriveOutput, DriveSettings, FieldWeakeningSettings, HysteresisTable,
+    SwitchSelector,
 };
+pub use field_weakening::{FieldWeakening, FwReference, LimitKind};
 pub use flux_estimator::{FluxEstimate, FluxEstimator, FluxEstimatorKind};
-pub use mtpa::Mtpa;
+pub use mtpa::{FluxRefTable, Mtpa};
 pub use speed_controller::{SlidingModeController, SmcParams, SpeedProfile};
 pub use switching_table::ZeroVectorMode;

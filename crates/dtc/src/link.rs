@@ -11,6 +11,8 @@
 //! * host → target: [`Init`] (selector and speed source), [`Sample`] (one control period),
 //!   a stats request ([`KIND_STATS`], no payload);
 //! * target → host: [`Ready`], [`Decision`], [`Stats`].
+//!
+//! [`pair`] adds Test 2's master–slave pair drives ([`PairUnit`]) and their frames.
 
 use crate::controller::{DriveController, DriveInputs, DriveSettings};
 use crate::dtnc::Selector;
@@ -18,6 +20,11 @@ use observer::{Mras, MrasParams};
 use pmsm::inverter::SwitchState;
 use pmsm::math::Real;
 use pmsm::{Abc, ParamError};
+
+pub mod pair;
+pub use pair::{
+    KIND_PAIR_DECISION, KIND_PAIR_INIT, KIND_PAIR_SAMPLE, PairDecision, PairInit, PairSample, PairUnit,
+};
 
 /// First byte of a host → target frame.
 pub const SYNC_TO_TARGET: u8 = 0xA5;
@@ -33,8 +40,11 @@ pub const KIND_STATS: u8 = 3;
 pub const KIND_READY: u8 = 4;
 /// Kind byte of [`Decision`].
 pub const KIND_DECISION: u8 = 5;
-/// Protocol version carried by [`Ready`].
-pub const VERSION: u32 = 1;
+/// Protocol version carried by [`Ready`] (2: the pair frames of [`pair`]).
+pub const VERSION: u32 = 2;
+
+/// Longest host → target payload [bytes] (a receive buffer of this size takes every frame).
+pub const MAX_TO_TARGET_LEN: usize = PairInit::LEN;
 
 /// Payload length of a host → target frame of `kind` [bytes] (the two header bytes excluded).
 pub const fn to_target_len(kind: u8) -> Option<usize> {
@@ -42,6 +52,8 @@ pub const fn to_target_len(kind: u8) -> Option<usize> {
         KIND_INIT => Some(2),
         KIND_SAMPLE => Some(Sample::LEN),
         KIND_STATS => Some(0),
+        KIND_PAIR_INIT => Some(PairInit::LEN),
+        KIND_PAIR_SAMPLE => Some(PairSample::LEN),
         _ => None,
     }
 }
@@ -52,6 +64,7 @@ pub const fn to_host_len(kind: u8) -> Option<usize> {
         KIND_READY => Some(4),
         KIND_DECISION => Some(Decision::LEN),
         KIND_STATS => Some(STATS_LEN),
+        KIND_PAIR_DECISION => Some(PairDecision::LEN),
         _ => None,
     }
 }
@@ -322,6 +335,14 @@ impl<T: Real> DriveUnit<T> {
         })
     }
 
+    /// Replaces the last decision by `s`, the state applied over [k, k+1] in its place (external
+    /// control): the selector's memory S(k) then holds `s` (the table's min-switching zero-vector
+    /// choice at k+1 minimises leg toggles from it, [`DriveController::set_last_choice`]). The
+    /// v(k) of the next step is rebuilt from [`Sample::applied`], which the host sets to `s`.
+    pub fn override_switch(&mut self, s: SwitchState) {
+        self.ctrl.set_last_choice(s);
+    }
+
     /// One control step (spec §3.7): i_αβ = Clarke(i_a, i_b, −i_a − i_b), v(k−1) = S(k−1)·V_dc,
     /// MRAS update, then the drive controller with Ω and θ_e from the chosen source and
     /// ω_e = p·Ω for the optional flux cap. Inputs are rounded to `T` once, here.
@@ -364,6 +385,38 @@ impl<T: Real> DriveUnit<T> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::HysteresisTable;
+    use crate::flux_estimator::FluxEstimatorKind;
+    use crate::speed_controller::SmcParams;
+    use crate::switching_table::ZeroVectorMode;
+    use pmsm::MotorParams;
+
+    fn unit() -> DriveUnit<f32> {
+        let motor = MotorParams::default();
+        let mut mras = MrasParams::<f64>::for_motor(&motor);
+        mras.ts_s = 20e-6;
+        let set = DriveSettings::from_motor(&motor, 20e-6, 5, FluxEstimatorKind::Pure, SmcParams::default());
+        let table = HysteresisTable::new(0.002, 0.5, ZeroVectorMode::MinSwitching);
+        DriveUnit::new(&set, mras.cast(), Selector::Table(table), UnitSpeedSource::Encoder).unwrap()
+    }
+
+    /// At standstill with Ω* = 0 the torque error is inside its band: the table picks a zero
+    /// vector, V0 or V7 whichever toggles fewer legs from the state the unit last holds — the
+    /// overriding action, not its own discarded decision.
+    #[test]
+    fn override_switch_sets_the_zero_vector_memory() {
+        let s = |applied: u8| Sample { v_dc: 400.0, applied, ..Sample::default() };
+        let zero_after = |action: u8| {
+            let mut u = unit();
+            let own = u.step(&s(0)).switch;
+            u.override_switch(SwitchState(action));
+            (own, u.step(&s(action)).switch)
+        };
+        let (own, after_100) = zero_after(0b100);
+        let (_, after_011) = zero_after(0b011);
+        // (A no-op override would leave both at the zero vector nearest the unit's own `own`.)
+        assert_eq!((after_100, after_011), (0b000, 0b111), "own first decision {own:03b}");
+    }
 
     #[test]
     fn frames_round_trip() {

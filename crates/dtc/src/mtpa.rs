@@ -103,6 +103,110 @@ impl<T: Real> Mtpa<T> {
     }
 }
 
+/// Points of a [`FluxRefTable`].
+pub const FLUX_REF_POINTS: usize = 33;
+
+/// A tabulated MTPA flux reference ψ*(|T*|) for a saturated machine: the MTPA of its flux map
+/// (`pmsm::fluxmap::FluxMap::mtpa_curve`) at [`FLUX_REF_POINTS`] current magnitudes from 0 to
+/// I_max, interpolated in T by monotone cubic Hermite segments (Fritsch–Carlson slopes), |T*|
+/// clamped to the table's T_max = T(I_max). Braking uses the motoring curve (a map symmetric in
+/// i_q). Used in place of the closed-form [`Mtpa::flux_ref`] when the controller is given one.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FluxRefTable<T> {
+    torque: [T; FLUX_REF_POINTS],
+    flux: [T; FLUX_REF_POINTS],
+    slope: [T; FLUX_REF_POINTS],
+}
+
+/// A [`FluxRefTable`] was given points it cannot use.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FluxRefTableError {
+    /// Not exactly [`FLUX_REF_POINTS`] points.
+    Count,
+    /// Torque not strictly increasing from 0, or a value not finite / flux not positive.
+    NotIncreasing,
+}
+
+impl<T: Real> FluxRefTable<T> {
+    /// From (T_k [N·m], ψ_k [Wb]) pairs with T_0 = 0 and T strictly increasing (slopes computed in
+    /// f64, then everything rounded to `T`).
+    pub fn from_points(points: &[(f64, f64)]) -> Result<Self, FluxRefTableError> {
+        if points.len() != FLUX_REF_POINTS {
+            return Err(FluxRefTableError::Count);
+        }
+        let ok = points[0].0 == 0.0
+            && points.iter().all(|p| p.0.is_finite() && p.1.is_finite() && p.1 > 0.0)
+            && points.windows(2).all(|w| w[1].0 > w[0].0);
+        if !ok {
+            return Err(FluxRefTableError::NotIncreasing);
+        }
+        let n = FLUX_REF_POINTS;
+        let delta: [f64; FLUX_REF_POINTS] = core::array::from_fn(|k| {
+            if k + 1 < n { (points[k + 1].1 - points[k].1) / (points[k + 1].0 - points[k].0) } else { 0.0 }
+        });
+        let slope: [f64; FLUX_REF_POINTS] = core::array::from_fn(|k| {
+            if k == 0 {
+                delta[0]
+            } else if k == n - 1 {
+                delta[n - 2]
+            } else if delta[k - 1] * delta[k] <= 0.0 {
+                0.0
+            } else {
+                // Fritsch–Carlson: weighted harmonic mean of the neighbouring secants.
+                let (h0, h1) = (points[k].0 - points[k - 1].0, points[k + 1].0 - points[k].0);
+                let (w1, w2) = (2.0 * h1 + h0, h1 + 2.0 * h0);
+                (w1 + w2) / (w1 / delta[k - 1] + w2 / delta[k])
+            }
+        });
+        Ok(Self {
+            torque: core::array::from_fn(|k| T::from_f64(points[k].0)),
+            flux: core::array::from_fn(|k| T::from_f64(points[k].1)),
+            slope: core::array::from_fn(|k| T::from_f64(slope[k])),
+        })
+    }
+
+    /// Converts to another scalar type (through f64).
+    pub fn cast<U: Real>(&self) -> FluxRefTable<U> {
+        FluxRefTable {
+            torque: self.torque.map(|x| U::from_f64(x.to_f64())),
+            flux: self.flux.map(|x| U::from_f64(x.to_f64())),
+            slope: self.slope.map(|x| U::from_f64(x.to_f64())),
+        }
+    }
+
+    /// T_max = T(I_max) [N·m].
+    pub fn t_max(&self) -> T {
+        self.torque[FLUX_REF_POINTS - 1]
+    }
+
+    /// ψ*(T*) [Wb]: |T*| clamped to T_max, the segment found by bisection (a fixed 5 halvings of
+    /// the 32 segments) and the cubic Hermite segment evaluated.
+    #[inline]
+    pub fn flux_ref(&self, t_ref: T) -> T {
+        let t = t_ref.abs().min(self.t_max());
+        let (mut lo, mut hi) = (0usize, FLUX_REF_POINTS - 1);
+        for _ in 0..5 {
+            let mid = (lo + hi) / 2;
+            if t >= self.torque[mid] {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        let h = self.torque[hi] - self.torque[lo];
+        let s = (t - self.torque[lo]) / h;
+        let s2 = s * s;
+        let s3 = s2 * s;
+        let two = T::from_f64(2.0);
+        let three = T::from_f64(3.0);
+        let h00 = two * s3 - three * s2 + T::ONE;
+        let h10 = s3 - two * s2 + s;
+        let h01 = three * s2 - two * s3;
+        let h11 = s3 - s2;
+        h00 * self.flux[lo] + h10 * h * self.slope[lo] + h01 * self.flux[hi] + h11 * h * self.slope[hi]
+    }
+}
+
 /// Base speed along MTPA, mechanical (Eq. 21, R_s neglected): Ω_b = V_sn/(p ψ(MTPA at I_max)) [rad/s].
 pub fn base_speed_mech(m: &pmsm::MotorParams) -> f64 {
     let s = Mtpa::<f64>::new(MotorModel::from_motor(m), m.i_max_a);
@@ -153,5 +257,30 @@ mod tests {
         let (a, b) = (s.currents(20.0), s.currents(-20.0));
         assert_eq!(a.d, b.d);
         assert_eq!(a.q, -b.q);
+    }
+
+    #[test]
+    fn a_table_of_the_closed_form_reproduces_it() {
+        let s = solver::<f64>();
+        let pts: [(f64, f64); FLUX_REF_POINTS] = core::array::from_fn(|k| {
+            let i = s.currents_from_magnitude(94.0 * k as f64 / (FLUX_REF_POINTS - 1) as f64);
+            (s.torque(i), s.flux(i))
+        });
+        let tab = FluxRefTable::<f64>::from_points(&pts).unwrap();
+        assert!((tab.t_max() - s.t_max()).abs() < 1e-9);
+        let mut worst: f64 = 0.0;
+        for k in 0..=700 {
+            let t = 0.1 * k as f64 - 2.0;
+            worst = worst.max((tab.flux_ref(t) - s.flux_ref(t)).abs());
+        }
+        // 3.1 µWb worst (near T = 0, where ψ* is flat), far inside the flux hysteresis band.
+        assert!(worst < 5e-6, "{worst} Wb");
+        assert_eq!(tab.flux_ref(-20.0), tab.flux_ref(20.0));
+        let f32tab = tab.cast::<f32>();
+        assert!((f32tab.flux_ref(40.0) as f64 - s.flux_ref(40.0)).abs() < 1e-5);
+        let mut bad = pts;
+        bad[3].0 = bad[2].0;
+        assert_eq!(FluxRefTable::<f64>::from_points(&bad), Err(FluxRefTableError::NotIncreasing));
+        assert_eq!(FluxRefTable::<f64>::from_points(&pts[1..]), Err(FluxRefTableError::Count));
     }
 }

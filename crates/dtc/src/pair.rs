@@ -22,7 +22,7 @@
 use crate::controller::{DriveController, DriveInputs, DriveSettings, HysteresisTable};
 use crate::flux_estimator::{FluxEstimate, FluxEstimator};
 use crate::switching_table::ZeroVectorMode;
-use observer::{Mras, MrasParams};
+use observer::{MechObserver, MechObserverParams, Mras, MrasParams};
 use pmsm::math::{Real, wrap_pi};
 use pmsm::{AlphaBeta, Dq, SwitchState};
 use serde::{Deserialize, Serialize};
@@ -66,6 +66,11 @@ pub struct PairSettings<T> {
     pub mras: MrasParams<T>,
     /// Speed/angle source.
     pub speed_source: PairSpeedSource,
+    /// Sensorless only: a [`MechObserver`] per machine, driven by the machine's estimated torque
+    /// T̂_e and corrected by its MRAS angle, gives the speed the loops use instead of the MRAS
+    /// speed (see [`PairDrive::update`]); `None` = the MRAS speed itself. θ̂_e(0) and Ω̂(0) are
+    /// the MRAS's.
+    pub speed_observer: Option<MechObserverParams<T>>,
     /// Master-selection rule.
     pub rule: MasterRule,
     /// Load-angle hysteresis h_ms [rad electrical]. Spec default 1° = 0.017453 rad.
@@ -115,7 +120,8 @@ pub struct PairOutput<T> {
     pub flux_ref: T,
     /// Per-machine flux/torque estimate.
     pub estimate: [FluxEstimate<T>; 2],
-    /// Per-machine speed used by the loops [rad/s].
+    /// Per-machine speed used by the loops [rad/s]: the encoder's, the MRAS's or, with
+    /// [`PairSettings::speed_observer`], the mechanical observer's.
     pub speed_mech: [T; 2],
     /// Per-machine angle used by the loops [rad].
     pub theta_elec: [T; 2],
@@ -186,6 +192,7 @@ pub struct PairDrive<T: Real> {
     ctrl: DriveController<T, HysteresisTable<T>>,
     flux: [FluxEstimator<T>; 2],
     mras: [Mras<T>; 2],
+    mech: Option<[MechObserver<T>; 2]>,
     /// T_s [s], J [kg·m²] and f [N·m·s/rad] of the speed loop's model in `T`, for
     /// [`MasterRule::LargerLoadTorque`].
     ts: T,
@@ -212,10 +219,18 @@ impl<T: Real> PairDrive<T> {
         let fe = FluxEstimator::new(d.flux_estimator, d.model, T::from_f64(d.ts), d.theta_elec0);
         let mras = Mras::new(set.mras)?;
         let w0 = set.mras.speed_elec0 / d.model.pole_pairs;
+        let mech = match (set.speed_observer, set.speed_source) {
+            (Some(p), PairSpeedSource::Mras) => {
+                let o = MechObserver::new(p, set.mras.theta_elec0, w0, T::ZERO)?;
+                Some([o, o])
+            }
+            _ => None,
+        };
         Ok(Self {
             ctrl: DriveController::new(d, sel),
             flux: [fe, fe],
             mras: [mras, mras],
+            mech,
             ts: T::from_f64(d.ts),
             inertia: T::from_f64(d.smc.inertia_kgm2),
             friction: T::from_f64(d.smc.friction_nms),
@@ -241,6 +256,16 @@ impl<T: Real> PairDrive<T> {
     pub fn preset_speed_loop(&mut self, speed_mech: T, torque_ref: T) {
         self.last_torque_ref = self.ctrl.preset_speed_loop(speed_mech, torque_ref);
         self.torque_ref_filtered = self.torque_filter.update(self.last_torque_ref);
+    }
+
+    /// Flying start of the speed observers ([`PairSettings::speed_observer`]): sets each machine's
+    /// load-torque estimate T̂_L [N·m] (its steady torque). No effect without observers. Call
+    /// before the first [`Self::update`].
+    pub fn preset_load_torques(&mut self, load_nm: [T; 2]) {
+        if let Some(m) = &mut self.mech {
+            m[0].set_load_torque(load_nm[0]);
+            m[1].set_load_torque(load_nm[1]);
+        }
     }
 
     /// The last T* [N·m].
@@ -270,6 +295,20 @@ impl<T: Real> PairDrive<T> {
             self.v_prev = s.voltage(self.set.v_dc_v);
             s
         }
+    }
+
+    /// Replaces the decision of the last [`Self::update`] by a PWM period whose average voltage is
+    /// `v` [V] (external duty cycles): applied over [k, k+1] with or without the one-sample delay
+    /// (the state pending under the delay stays pending), and the estimators' v(k) at the next
+    /// update.
+    pub fn override_voltage(&mut self, v: AlphaBeta<T>) {
+        self.v_prev = v;
+    }
+
+    /// Runs the master's switching selector at every update (`true`, the default) or skips it
+    /// (external control; see [`DriveController::set_selector_enabled`]).
+    pub fn set_selector_enabled(&mut self, on: bool) {
+        self.ctrl.set_selector_enabled(on);
     }
 
     /// The voltage applied over the current interval [V].
@@ -331,8 +370,10 @@ impl<T: Real> PairDrive<T> {
     }
 
     /// One control step (spec motor-control §3.7 with §2.3): (1) currents sampled at k (given);
-    /// (3) each MRAS with v(k−1); (2) each flux estimator with v(k−1); master selection; speed loop,
-    /// MTPA and selector on the master; S(k) applied over [k, k+1] (or [k+1, k+2] with the delay).
+    /// (3) each MRAS with v(k−1); (2) each flux estimator with v(k−1); with speed observers, each
+    /// machine's speed Ω̂_k from its observer (MRAS angle θ̂_e,k, flux-estimator torque T̂_e,k);
+    /// master selection; speed loop, MTPA and selector on the master; S(k) applied over [k, k+1]
+    /// (or [k+1, k+2] with the delay).
     pub fn update(&mut self, inp: &PairInputs<T>) -> PairOutput<T> {
         let v_prev = self.v_prev;
         let mut out = PairOutput { master: self.master, ..PairOutput::default() };
@@ -343,9 +384,12 @@ impl<T: Real> PairDrive<T> {
                 PairSpeedSource::Encoder => (inp.theta_elec[i], inp.speed_mech[i], inp.speed_mech[i]),
             };
             out.theta_elec[i] = theta;
-            out.speed_mech[i] = speed;
             out.speed_filtered[i] = filtered;
             out.estimate[i] = self.flux[i].update(inp.i_ab[i], v_prev, theta);
+            out.speed_mech[i] = match &mut self.mech {
+                Some(m) => m[i].update(theta, out.estimate[i].torque).speed_mech,
+                None => speed,
+            };
         }
         (out.master_changed, out.master_signal) = self.select_master(&out);
         let m = self.master;
@@ -403,6 +447,7 @@ mod tests {
             zero_vector: ZeroVectorMode::MinSwitching,
             mras: mras.cast(),
             speed_source: PairSpeedSource::Encoder,
+            speed_observer: None,
             rule: MasterRule::LoadAngle,
             angle_hysteresis_rad: T::from_f64(1f64.to_radians()),
             speed_hysteresis_rad_s: T::from_f64(0.05),

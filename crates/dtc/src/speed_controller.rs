@@ -119,6 +119,13 @@ impl<T: Real> SlidingModeController<T> {
         }
     }
 
+    /// Replaces the torque limit T_max [N·m] of the clamp and the anti-windup rule from the next
+    /// [`Self::update`] on (the field-weakening limit T_lim(ψ_max), [`crate::field_weakening`]).
+    #[inline]
+    pub fn set_torque_limit(&mut self, t_max: T) {
+        self.t_max = t_max;
+    }
+
     #[inline]
     fn unsat(&self, x1: T, speed_f: T, accel_ref: T, i1: T, i2: T) -> T {
         self.kp * x1 + self.ki * i1 + self.j * accel_ref + self.f * speed_f + self.j_eps * i2

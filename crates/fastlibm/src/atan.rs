@@ -53,21 +53,21 @@
 //!   overwritten with `libm::atan` of the input.
 
 /// atan(1/2), atan(1), atan(3/2), atan(∞) = π/2, high parts.
-const THETA_HI: [f64; 4] = [
+pub(crate) const THETA_HI: [f64; 4] = [
     f64::from_bits(0x3fdd_ac67_0561_bb4f),
     f64::from_bits(0x3fe9_21fb_5444_2d18),
     f64::from_bits(0x3fef_730b_d281_f69b),
     f64::from_bits(0x3ff9_21fb_5444_2d18),
 ];
 /// The low parts (θ − θ_hi) of the same four angles.
-const THETA_LO: [f64; 4] = [
+pub(crate) const THETA_LO: [f64; 4] = [
     f64::from_bits(0x3c7a_2b7f_222f_65e2),
     f64::from_bits(0x3c81_a626_3314_5c07),
     f64::from_bits(0x3c70_0788_7af0_cbbd),
     f64::from_bits(0x3c91_a626_3314_5c07),
 ];
 /// Coefficients a₀…a₁₀ of the polynomial, atan u ≈ u − u·Σ aᵢ z^(i+1), z = u².
-const A: [f64; 11] = [
+pub(crate) const A: [f64; 11] = [
     f64::from_bits(0x3fd5_5555_5555_550d),
     f64::from_bits(0xbfc9_9999_9998_ebc4),
     f64::from_bits(0x3fc2_4924_9200_83ff),

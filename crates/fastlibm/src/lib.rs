@@ -12,13 +12,19 @@
 //! * [`trig`]: sin and (sin, cos) inlined for the reduced ranges the simulator uses;
 //! * [`atan`]: atan for a fixed-size array of lanes (the four wheels' tyre models).
 //!
+//! [`own`] is the exception: the project's own eˣ, sin/cos and atan kernels, within 1 ulp of the
+//! correctly rounded value but **not** libm's bits, for the `fast` integration scheme only.
+//!
 //! `#![no_std]`, no allocation.
 #![no_std]
 #![warn(missing_docs)]
 
 pub mod atan;
+#[cfg(test)]
+mod dd;
 pub mod exp;
 mod lanes;
+pub mod own;
 #[cfg(test)]
 mod testing;
 pub mod trig;

@@ -63,36 +63,36 @@
 //! to libm lane by lane.
 
 /// 2/π.
-const INV_PIO2: f64 = f64::from_bits(0x3fe4_5f30_6dc9_c883);
+pub(crate) const INV_PIO2: f64 = f64::from_bits(0x3fe4_5f30_6dc9_c883);
 /// 1.5·2⁵²: adding and subtracting it rounds to an integer (round to nearest, ties to even).
 const TO_INT: f64 = 1.5 / f64::EPSILON;
 /// First 33 bits of π/2.
-const P1: f64 = f64::from_bits(0x3ff9_21fb_5440_0000);
+pub(crate) const P1: f64 = f64::from_bits(0x3ff9_21fb_5440_0000);
 /// π/2 − P1.
 const P1T: f64 = f64::from_bits(0x3dd0_b461_1a62_6331);
 /// Next 33 bits of π/2.
-const P2: f64 = f64::from_bits(0x3dd0_b461_1a60_0000);
+pub(crate) const P2: f64 = f64::from_bits(0x3dd0_b461_1a60_0000);
 /// π/2 − P1 − P2.
 const P2T: f64 = f64::from_bits(0x3ba3_198a_2e03_7073);
 /// Next 33 bits of π/2.
-const P3: f64 = f64::from_bits(0x3ba3_198a_2e00_0000);
+pub(crate) const P3: f64 = f64::from_bits(0x3ba3_198a_2e00_0000);
 /// π/2 − P1 − P2 − P3.
-const P3T: f64 = f64::from_bits(0x397b_839a_2520_49c1);
+pub(crate) const P3T: f64 = f64::from_bits(0x397b_839a_2520_49c1);
 
 /// Sine kernel coefficients.
-const S1: f64 = f64::from_bits(0xbfc5_5555_5555_5549);
-const S2: f64 = f64::from_bits(0x3f81_1111_1110_f8a6);
-const S3: f64 = f64::from_bits(0xbf2a_01a0_19c1_61d5);
-const S4: f64 = f64::from_bits(0x3ec7_1de3_57b1_fe7d);
-const S5: f64 = f64::from_bits(0xbe5a_e5e6_8a2b_9ceb);
-const S6: f64 = f64::from_bits(0x3de5_d93a_5acf_d57c);
+pub(crate) const S1: f64 = f64::from_bits(0xbfc5_5555_5555_5549);
+pub(crate) const S2: f64 = f64::from_bits(0x3f81_1111_1110_f8a6);
+pub(crate) const S3: f64 = f64::from_bits(0xbf2a_01a0_19c1_61d5);
+pub(crate) const S4: f64 = f64::from_bits(0x3ec7_1de3_57b1_fe7d);
+pub(crate) const S5: f64 = f64::from_bits(0xbe5a_e5e6_8a2b_9ceb);
+pub(crate) const S6: f64 = f64::from_bits(0x3de5_d93a_5acf_d57c);
 /// Cosine kernel coefficients.
-const C1: f64 = f64::from_bits(0x3fa5_5555_5555_554c);
-const C2: f64 = f64::from_bits(0xbf56_c16c_16c1_5177);
-const C3: f64 = f64::from_bits(0x3efa_01a0_19cb_1590);
-const C4: f64 = f64::from_bits(0xbe92_7e4f_809c_52ad);
-const C5: f64 = f64::from_bits(0x3e21_ee9e_bdb4_b1c4);
-const C6: f64 = f64::from_bits(0xbda8_fae9_be88_38d4);
+pub(crate) const C1: f64 = f64::from_bits(0x3fa5_5555_5555_554c);
+pub(crate) const C2: f64 = f64::from_bits(0xbf56_c16c_16c1_5177);
+pub(crate) const C3: f64 = f64::from_bits(0x3efa_01a0_19cb_1590);
+pub(crate) const C4: f64 = f64::from_bits(0xbe92_7e4f_809c_52ad);
+pub(crate) const C5: f64 = f64::from_bits(0x3e21_ee9e_bdb4_b1c4);
+pub(crate) const C6: f64 = f64::from_bits(0xbda8_fae9_be88_38d4);
 
 /// High word of |x| at and below which no reduction is done (|x| ≲ π/4).
 const H_PIO4: u32 = 0x3fe9_21fb;

@@ -9,11 +9,15 @@
 //! * `Init` (selector, speed source) → the controller is (re)built in static memory → `Ready`;
 //! * `Sample` (phase currents, V_dc, Ω*, Ω̇*, encoder θ_e and Ω, applied S(k−1)) → one
 //!   [`Drive::step`] timed with SysTick → `Decision` (S(k) and the estimates);
+//! * `PairInit` (inverter index, speed source, initial master, ω̂_e(0), flying-start preset, SMC
+//!   tuning) → that inverter's master–slave pair drive ([`pair::Pair`], spec §2.3, Test 2) is
+//!   (re)built in static memory → `Ready`;
+//! * `PairSample` (both machines' phase currents and encoder values, Ω*, Ω̇*) → one
+//!   [`pair::Pair::step`] timed with SysTick → `PairDecision`;
 //! * a stats request → `Stats` (steps, ticks, peak stack by painting, tick calibration).
 //!
-//! It also links one step of the master–slave pair on a shared inverter ([`pair::Pair`],
-//! spec §2.3), driven by its own mailbox, so `scripts/fw-size.sh` can report what the pair adds
-//! (feature `pair`, default on; `--no-default-features` builds the single drive alone).
+//! The pair drives are feature `pair` (default on; `--no-default-features` builds the single
+//! drive alone, so `scripts/fw-size.sh` can report what the pair adds).
 //!
 //! The network is the committed `models/dtnc-raw.json`, embedded as f32 constants by `build.rs`
 //! with the host's cast. No heap, no runtime crate: [`rt`] has the vector table and the reset
@@ -29,8 +33,6 @@ mod rt;
 
 use core::cell::UnsafeCell;
 use core::mem::MaybeUninit;
-#[cfg(feature = "pair")]
-use core::ptr::{addr_of, addr_of_mut};
 
 use dtc::dtnc::{NeuralSelector, Selector};
 use dtc::link::{self, Decision, DriveUnit, Init, Ready, Sample, Stats};
@@ -104,12 +106,16 @@ struct Slot<T>(UnsafeCell<MaybeUninit<T>>);
 // SAFETY: only `main` (a single thread of execution) touches the slots.
 unsafe impl<T> Sync for Slot<T> {}
 static DRIVE: Slot<Drive> = Slot(UnsafeCell::new(MaybeUninit::uninit()));
+/// The pair drives of inverters A and B (Test 2).
 #[cfg(feature = "pair")]
-static PAIR: Slot<pair::Pair> = Slot(UnsafeCell::new(MaybeUninit::uninit()));
+static PAIRS: [Slot<pair::Pair>; 2] = [const { Slot(UnsafeCell::new(MaybeUninit::uninit())) }; 2];
+
+/// Receive buffer of one frame payload.
+type Payload = [u8; link::MAX_TO_TARGET_LEN];
 
 /// Reads one host → target frame: skips to the sync byte, then kind and payload. Returns the
 /// kind and the payload length.
-fn read_frame(buf: &mut [u8; 32]) -> (u8, usize) {
+fn read_frame(buf: &mut Payload) -> (u8, usize) {
     loop {
         if board::read_byte() != link::SYNC_TO_TARGET {
             continue;
@@ -123,34 +129,25 @@ fn read_frame(buf: &mut [u8; 32]) -> (u8, usize) {
     }
 }
 
-/// After reset: peripherals, the pair probe, stack painting, then one frame at a time forever.
+/// Adds one step of `dt` ticks to the counters.
+fn count(stats: &mut Stats, dt: u32) {
+    stats.steps += 1;
+    stats.ticks_total += u64::from(dt);
+    stats.ticks_min = stats.ticks_min.min(dt);
+    stats.ticks_max = stats.ticks_max.max(dt);
+}
+
+/// After reset: peripherals, tick calibration, stack painting, then one frame at a time forever.
 fn main() -> ! {
     board::init();
-    #[cfg(feature = "pair")]
-    let pair = {
-        let Some(p) = pair::Pair::new() else { rt::halt() };
-        // SAFETY: the slot is written once here and only used through `pair` below.
-        unsafe { (*PAIR.0.get()).write(p) }
-    };
-    #[cfg(feature = "pair")]
-    let mut last_pair = u32::MAX;
     let calib_ticks = board::calibrate(link::CALIB_LOOPS);
     let mut drive: Option<&mut Drive> = None;
+    #[cfg(feature = "pair")]
+    let mut pairs: [Option<&mut pair::Pair>; 2] = [None, None];
     let mut stats = Stats { ticks_min: u32::MAX, calib_ticks, ..Stats::default() };
-    let mut buf = [0u8; 32];
+    let mut buf: Payload = [0u8; link::MAX_TO_TARGET_LEN];
     let top = rt::paint_stack();
     loop {
-        #[cfg(feature = "pair")]
-        {
-            // SAFETY: plain-old-data mailboxes, accessed only with volatile operations.
-            let inp = unsafe { addr_of!(pair::FW_PAIR_INPUTS).read_volatile() };
-            if inp.sequence != last_pair {
-                last_pair = inp.sequence;
-                let out = pair.step(&inp);
-                // SAFETY: as above.
-                unsafe { addr_of_mut!(pair::FW_PAIR_OUTPUTS).write_volatile(out) };
-            }
-        }
         let (kind, n) = read_frame(&mut buf);
         let payload = &buf[..n];
         match kind {
@@ -166,11 +163,27 @@ fn main() -> ! {
                 let (Some(d), Some(s)) = (drive.as_deref_mut(), Sample::decode(payload)) else { continue };
                 let t0 = board::ticks();
                 let out = d.step(&s);
-                let dt = board::elapsed(t0, board::ticks());
-                stats.steps += 1;
-                stats.ticks_total += u64::from(dt);
-                stats.ticks_min = stats.ticks_min.min(dt);
-                stats.ticks_max = stats.ticks_max.max(dt);
+                count(&mut stats, board::elapsed(t0, board::ticks()));
+                board::write(&out.encode());
+            }
+            #[cfg(feature = "pair")]
+            link::KIND_PAIR_INIT => {
+                let Some(init) = link::PairInit::decode(payload) else { continue };
+                let side = usize::from(init.side);
+                let Some(slot) = PAIRS.get(side) else { continue };
+                let Some(p) = pair::Pair::new(&init) else { rt::halt() };
+                // SAFETY: the previous drive of this inverter (if any) is no longer referenced.
+                pairs[side] = Some(unsafe { (*slot.0.get()).write(p) });
+                stats = Stats { ticks_min: u32::MAX, calib_ticks, ..Stats::default() };
+                board::write(&Ready { version: link::VERSION }.encode());
+            }
+            #[cfg(feature = "pair")]
+            link::KIND_PAIR_SAMPLE => {
+                let Some(s) = link::PairSample::decode(payload) else { continue };
+                let Some(Some(p)) = pairs.get_mut(usize::from(s.side)) else { continue };
+                let t0 = board::ticks();
+                let out = p.step(&s);
+                count(&mut stats, board::elapsed(t0, board::ticks()));
                 board::write(&out.encode());
             }
             link::KIND_STATS => {

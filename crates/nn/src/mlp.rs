@@ -12,8 +12,8 @@
 use crate::error::WeightsError;
 use crate::inputs::{AngleEncoding, InputScaling};
 use crate::prng::SplitMix64;
-use numerics::Real;
 use numerics::gateway;
+use numerics::{Kernels, Real};
 use serde::{Deserialize, Serialize};
 
 /// Neurons per hidden layer (spec §7.1).
@@ -31,11 +31,18 @@ pub fn logsig<T: Real>(n: T) -> T {
 /// same operations (−n, eˣ, 1 + e, 1/that), so each lane has exactly the bits of `logsig(n[i])`.
 #[inline]
 pub fn logsig_lanes<T: Real, const N: usize>(n: [T; N]) -> [T; N] {
+    logsig_lanes_with(n, Kernels::Libm)
+}
+
+/// [`logsig_lanes`] with the chosen f64 eˣ kernels ([`Kernels::Own`]: the `fast` scheme's own eˣ,
+/// ≤ 1 ulp, other bits; f32 ignores the choice).
+#[inline]
+pub fn logsig_lanes_with<T: Real, const N: usize>(n: [T; N], kernels: Kernels) -> [T; N] {
     let mut m = n;
     for v in m.iter_mut() {
         *v = -*v;
     }
-    let mut a = T::exp_lanes(m);
+    let mut a = T::exp_lanes_with(m, kernels);
     for v in a.iter_mut() {
         *v = T::ONE / (T::ONE + *v);
     }
@@ -408,10 +415,27 @@ impl<T: Real, const NI: usize> Mlp<T, NI> {
     /// accumulation per neuron) and the logsigs of a layer share one [`logsig_lanes`].
     #[inline]
     pub fn forward_full(&self, x: &[T; NI]) -> ([T; HIDDEN], [T; HIDDEN], [T; OUTPUTS]) {
-        let a1 = logsig_lanes(self.c1.affine(&self.l1.biases, x));
-        let a2 = logsig_lanes(self.c2.affine(&self.l2.biases, &a1));
+        self.forward_full_with(x, Kernels::Libm)
+    }
+
+    /// [`Mlp::forward_full`] with the chosen f64 eˣ kernels of the logsigs.
+    #[inline]
+    pub fn forward_full_with(
+        &self,
+        x: &[T; NI],
+        kernels: Kernels,
+    ) -> ([T; HIDDEN], [T; HIDDEN], [T; OUTPUTS]) {
+        let a1 = logsig_lanes_with(self.c1.affine(&self.l1.biases, x), kernels);
+        let a2 = logsig_lanes_with(self.c2.affine(&self.l2.biases, &a1), kernels);
         let y = self.c3.affine(&self.l3.biases, &a2);
         (a1, a2, y)
+    }
+
+    /// [`Mlp::forward`] with the chosen f64 eˣ kernels of the logsigs (the `fast` scheme passes
+    /// [`Kernels::Own`]).
+    #[inline]
+    pub fn forward_with(&self, x: [T; NI], kernels: Kernels) -> [T; OUTPUTS] {
+        self.forward_full_with(&x, kernels).2
     }
 
     /// Network outputs y = W₃ logsig(W₂ logsig(W₁ x + b₁) + b₂) + b₃ for normalised inputs `x`
@@ -564,6 +588,26 @@ mod tests {
         check_forward_bits::<f64, 4>(12);
         check_forward_bits::<f32, 3>(13);
         check_forward_bits::<f32, 4>(14);
+    }
+
+    /// The `fast` scheme's logsig (own eˣ): other bits than libm's in f64, within a few ulp of
+    /// them (each eˣ ≤ 1 ulp of the correctly rounded value; the division and 1 + e add at most one
+    /// rounding each); the same bits in f32 (the controller's f32 path is pinned).
+    #[test]
+    fn own_kernel_logsig_differs_in_bits_but_not_in_value() {
+        let mut g = SplitMix64::new(7);
+        let mut differ = 0;
+        for _ in 0..20_000 {
+            let n: [f64; HIDDEN] = core::array::from_fn(|_| 40.0 * g.next_symmetric());
+            let (a, b) = (logsig_lanes(n), logsig_lanes_with(n, Kernels::Own));
+            for (x, y) in a.iter().zip(&b) {
+                differ += (x.to_bits() != y.to_bits()) as u32;
+                assert!((x - y).abs() <= 4.0 * f64::EPSILON * x.abs(), "{x:e} vs {y:e}");
+            }
+            let nf = n.map(|v| v as f32);
+            assert!(same_bits(&logsig_lanes(nf), &logsig_lanes_with(nf, Kernels::Own)));
+        }
+        assert!(differ > 1000, "the own kernel is not in use ({differ} differing lanes)");
     }
 
     #[test]

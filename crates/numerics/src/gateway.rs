@@ -12,6 +12,66 @@
 
 use crate::Real;
 
+/// Which f64 kernels evaluate eˣ and atan (spec motor-control Decision "Deterministic
+/// everywhere", v1.2): libm's bits, or the project's own kernels of [`own`] (≤ 1 ulp of the
+/// correctly rounded value, other bits, faster). sin/cos stay on `fastlibm`'s inlined libm in both
+/// schemes: the own sin/cos kernel measured slower (`docs/PERFORMANCE.md`). The `reference` integration scheme uses
+/// [`Kernels::Libm`]; the `fast` scheme [`Kernels::Own`]. f32 arithmetic ignores the choice
+/// (the controller's f32 bits stay pinned).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Kernels {
+    /// libm's bits (via `fastlibm`): the default.
+    #[default]
+    Libm,
+    /// [`own`]: within 1 ulp of the correctly rounded value.
+    Own,
+}
+
+/// The project's own f64 kernels (`fastlibm::own`): plain IEEE arithmetic in a fixed order, the
+/// same bits on every machine, within 1 ulp of the correctly rounded value on the tested ranges
+/// (≥ 10⁷ inputs each against a double-double reference), **not** libm's bits. Used through
+/// [`Kernels::Own`] by the `fast` scheme only.
+pub mod own {
+    /// eˣ (own kernel; libm for |x| ≥ 708 and NaN).
+    #[inline]
+    pub fn exp(x: f64) -> f64 {
+        fastlibm::own::exp(x)
+    }
+    /// eˣ of every lane (own kernel).
+    #[inline]
+    pub fn exp_lanes<const N: usize>(x: [f64; N]) -> [f64; N] {
+        fastlibm::own::exp_lanes(x)
+    }
+    /// atan x in (−π/2, π/2) rad (own kernel, every input).
+    #[inline]
+    pub fn atan(x: f64) -> f64 {
+        fastlibm::own::atan(x)
+    }
+    /// atan of four values at once (own kernel, lane i = [`atan`]`(x[i])`).
+    #[inline]
+    pub fn atan4(x: [f64; 4]) -> [f64; 4] {
+        fastlibm::own::atan_lanes(x)
+    }
+}
+
+/// [`exp_lanes`] or [`own::exp_lanes`].
+#[inline]
+pub fn exp_lanes_with<const N: usize>(x: [f64; N], k: Kernels) -> [f64; N] {
+    match k {
+        Kernels::Libm => exp_lanes(x),
+        Kernels::Own => own::exp_lanes(x),
+    }
+}
+
+/// [`atan4`] or [`own::atan4`].
+#[inline]
+pub fn atan4_with(x: [f64; 4], k: Kernels) -> [f64; 4] {
+    match k {
+        Kernels::Libm => atan4(x),
+        Kernels::Own => own::atan4(x),
+    }
+}
+
 /// sin x (x in rad) (= `libm::sin` bit for bit, via `fastlibm`; spec vehicle Decision 5).
 #[inline]
 pub fn sin(x: f64) -> f64 {

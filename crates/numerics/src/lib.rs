@@ -21,6 +21,7 @@ pub mod ode;
 pub mod real;
 pub mod validate;
 
+pub use gateway::Kernels;
 pub use ode::{OdeState, rk4_step, rk4_step_from_k1};
 pub use real::{PI, Real, TAU, wrap_2pi, wrap_pi};
 pub use validate::{ParamError, finite, in_range, non_negative, positive};

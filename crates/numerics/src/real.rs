@@ -17,6 +17,7 @@
 pub mod trig32;
 
 use crate::gateway;
+use crate::gateway::Kernels;
 use core::ops::{Add, AddAssign, Div, Mul, MulAssign, Neg, Sub, SubAssign};
 
 /// π in f64.
@@ -73,6 +74,12 @@ pub trait Real:
     #[inline]
     fn exp_lanes<const N: usize>(x: [Self; N]) -> [Self; N] {
         x.map(Self::exp)
+    }
+    /// [`Real::exp_lanes`] with the chosen f64 kernels ([`Kernels`]); f32 ignores the choice.
+    #[inline]
+    fn exp_lanes_with<const N: usize>(x: [Self; N], kernels: Kernels) -> [Self; N] {
+        let _ = kernels;
+        Self::exp_lanes(x)
     }
     /// ⌊x⌋.
     fn floor(self) -> Self;
@@ -162,6 +169,11 @@ impl Real for f64 {
     fn exp_lanes<const N: usize>(x: [Self; N]) -> [Self; N] {
         gateway::exp_lanes(x)
     }
+    #[inline]
+    fn exp_lanes_with<const N: usize>(x: [Self; N], kernels: Kernels) -> [Self; N] {
+        gateway::exp_lanes_with(x, kernels)
+    }
+
     #[inline]
     fn floor(self) -> Self {
         gateway::floor(self)

@@ -141,6 +141,28 @@ impl PwmDuties {
         tau >= 0.5 * ts * (1.0 - dx) && tau < 0.5 * ts * (1.0 + dx)
     }
 
+    /// The leg states at τ [s] into a period of T_s = `ts` [s] (leg x high for
+    /// τ ∈ [T_s(1 − d_x)/2, T_s(1 + d_x)/2), spec §7.4 item 3).
+    #[inline]
+    pub fn state_at(self, tau: f64, ts: f64) -> SwitchState {
+        let [da, db, dc] = self.0;
+        SwitchState::from_legs(
+            Self::leg_high(da, tau, ts),
+            Self::leg_high(db, tau, ts),
+            Self::leg_high(dc, tau, ts),
+        )
+    }
+
+    /// The six switching instants T_s(1 ∓ d_x)/2 [s since the period start] of legs a, b, c (rise,
+    /// then fall; equal at d_x = 0, 0 and T_s at d_x = 1).
+    #[inline]
+    pub fn edges(self, ts: f64) -> [f64; 6] {
+        let [da, db, dc] = self.0;
+        let e = |d: f64| [0.5 * ts * (1.0 - d), 0.5 * ts * (1.0 + d)];
+        let (a, b, c) = (e(da), e(db), e(dc));
+        [a[0], a[1], b[0], b[1], c[0], c[1]]
+    }
+
     /// The constant-switch-state segments of the plant sub-step [τ₀, τ₀ + h] (τ [s] since the start
     /// of the period T_s = `ts`): the sub-step is cut at every switching instant T_s(1 ∓ d_x)/2
     /// strictly inside it, so that RK4 integrates each piecewise-constant voltage segment exactly
@@ -231,6 +253,10 @@ pub struct InverterParams {
     /// Freewheeling diode forward voltage V_f [V]. Default 0.
     #[serde(skip_serializing_if = "is_zero")]
     pub diode_vf_v: f64,
+    /// DC-link dynamics ([`crate::dc_link`]): battery EMF, internal resistance and capacitor;
+    /// `None` (default, left out of a printed config): the stiff V_dc = `v_dc_v`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub dc_link: Option<crate::dc_link::DcLinkParams>,
 }
 
 fn is_zero(x: &f64) -> bool {
@@ -239,7 +265,14 @@ fn is_zero(x: &f64) -> bool {
 
 impl Default for InverterParams {
     fn default() -> Self {
-        Self { v_dc_v: 400.0, dead_time_s: 0.0, switch_v0_v: 0.0, switch_r_on_ohm: 0.0, diode_vf_v: 0.0 }
+        Self {
+            v_dc_v: 400.0,
+            dead_time_s: 0.0,
+            switch_v0_v: 0.0,
+            switch_r_on_ohm: 0.0,
+            diode_vf_v: 0.0,
+            dc_link: None,
+        }
     }
 }
 
@@ -252,6 +285,9 @@ impl InverterParams {
         non_negative("inverter.switch_v0_v", "", self.switch_v0_v)?;
         non_negative("inverter.switch_r_on_ohm", "", self.switch_r_on_ohm)?;
         non_negative("inverter.diode_vf_v", "", self.diode_vf_v)?;
+        if let Some(d) = &self.dc_link {
+            d.validate()?;
+        }
         Ok(())
     }
 

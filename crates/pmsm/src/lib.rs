@@ -8,16 +8,27 @@
 //!   the controllers' [`MotorModel`];
 //! * [`inverter`]: the two-level three-leg VSI (switch state → αβ voltage, DC-link current);
 //! * [`nonideal`]: the inverter's dead time and conduction drops (`[inverter]`, off by default);
-//! * [`plant`]: the flux-state dq model and the mechanical equation;
+//! * [`dc_link`]: battery, internal resistance and DC-link capacitor (`[inverter.dc_link]`, off by
+//!   default);
+//! * [`plant`]: the flux-state dq model and the mechanical equation, generic over its
+//!   [`Magnetics`] (constant inductances by default);
+//! * [`fluxmap`]: magnetic saturation from flux maps (`[motor] model = "flux_map"`, feature
+//!   `alloc`);
 //! * [`rk4_step`] / [`OdeState`]: the fixed-step integrator of §1.4 ([`numerics::ode`]).
 //!
-//! `#![no_std]`; the `std` feature only forwards to serde.
+//! `#![no_std]`; the `alloc` feature adds [`fluxmap`] (its grids are heap-allocated), `std`
+//! implies it and forwards to serde.
 #![no_std]
 #![warn(missing_docs)]
 
+#[cfg(feature = "alloc")]
+extern crate alloc;
 #[cfg(feature = "std")]
 extern crate std;
 
+pub mod dc_link;
+#[cfg(feature = "alloc")]
+pub mod fluxmap;
 pub mod frames;
 pub mod inverter;
 pub mod math;
@@ -25,10 +36,14 @@ pub mod nonideal;
 pub mod params;
 pub mod plant;
 
+pub use dc_link::DcLinkParams;
 pub use frames::{Abc, AlphaBeta, Dq};
 pub use inverter::{InverterParams, PwmDuties, SwitchState};
 pub use math::Real;
 pub use numerics::ode::{OdeState, rk4_step, rk4_step_from_k1};
 pub use numerics::validate::ParamError;
 pub use params::{MechParams, MotorModel, MotorParams};
-pub use plant::{Machine, MachineOutputs, MachineState, SMALL_ANGLE_MAX_RAD, rotate_back, small_sin_cos};
+pub use plant::{
+    LinearMagnetics, Machine, MachineOutputs, MachineState, Magnetics, SMALL_ANGLE_MAX_RAD, rotate_back,
+    small_sin_cos,
+};

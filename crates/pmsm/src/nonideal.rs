@@ -34,7 +34,7 @@
 
 use crate::frames::{Abc, AlphaBeta};
 use crate::inverter::{InverterParams, PwmDuties, SwitchState};
-use crate::plant::{Machine, MachineState};
+use crate::plant::{Machine, MachineState, Magnetics};
 use crate::{OdeState, ParamError};
 
 /// The non-ideal inverter of the module docs, built from validated [`InverterParams`].
@@ -358,8 +358,8 @@ impl OdeState for PlantEnergy {
 /// Time derivative of [`PlantEnergy`] with the legs in `modes`, the leg currents' signs `sgn` and
 /// load torque `load` [N·m]: the stage's own θ_e and current set the R·i drops (module docs).
 #[inline]
-pub fn derivative(
-    m: &Machine,
+pub fn derivative<M: Magnetics>(
+    m: &Machine<M>,
     inv: &NonIdealInverter,
     s: &PlantEnergy,
     modes: [LegMode; 3],
@@ -383,8 +383,8 @@ pub fn derivative(
 /// dead leg's diode and the sign of the threshold drops, is taken at the segment start and held
 /// over the segment (a zero crossing inside a segment is seen at the next one, ≤ h later); the
 /// R·i drops follow every RK4 stage.
-pub fn substep(
-    m: &Machine,
+pub fn substep<M: Magnetics>(
+    m: &Machine<M>,
     inv: &NonIdealInverter,
     s: &PlantEnergy,
     plan: &Schedule,
@@ -413,6 +413,7 @@ mod tests {
             switch_v0_v: v0,
             switch_r_on_ohm: r,
             diode_vf_v: vf,
+            dc_link: None,
         })
         .unwrap()
     }

@@ -39,62 +39,158 @@ impl OdeState for Dq<f64> {
     }
 }
 
-/// One IPMSM with its shaft: parameters plus the reciprocals used in the hot path.
+/// The magnetic model of a machine: the map between stator flux ψ_dq [Wb] and current i_dq [A]
+/// in the rotor frame, and the magnetic energy it stores (spec motor-control §1.1 for the linear
+/// model; [`crate::fluxmap`] for saturation from flux maps). The map must derive from a co-energy
+/// W'(i) (ψ = ∇W', reciprocal), so that W(ψ) below is a state function.
+pub trait Magnetics {
+    /// Current from flux i(ψ) [A].
+    fn current(&self, psi: Dq<f64>) -> Dq<f64>;
+    /// Flux from current ψ(i) [Wb].
+    fn flux(&self, i: Dq<f64>) -> Dq<f64>;
+    /// Magnetic energy W(ψ) = (3/2)(ψ·i − W'(i)) [J] at the flux `psi` (amplitude-invariant frame,
+    /// power (3/2) v·i), so that (3/2) i·dψ/dt = dW/dt.
+    fn energy_j(&self, psi: Dq<f64>) -> f64;
+}
+
+/// The constant-inductance machine of spec §1.1: ψ_d = L_d i_d + Φ_f, ψ_q = L_q i_q.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Machine {
-    /// Electrical parameters.
+pub struct LinearMagnetics {
+    ld_h: f64,
+    lq_h: f64,
+    flux_pm_wb: f64,
+    inv_ld: f64,
+    inv_lq: f64,
+}
+
+impl LinearMagnetics {
+    /// L_d, L_q [H] and Φ_f [Wb] from the motor parameters (not validated here).
+    pub fn new(m: &MotorParams) -> Self {
+        Self {
+            ld_h: m.ld_h,
+            lq_h: m.lq_h,
+            flux_pm_wb: m.flux_pm_wb,
+            inv_ld: 1.0 / m.ld_h,
+            inv_lq: 1.0 / m.lq_h,
+        }
+    }
+}
+
+impl Magnetics for LinearMagnetics {
+    /// i_d = (ψ_d − Φ_f)/L_d, i_q = ψ_q/L_q [A] (spec §1.1).
+    #[inline(always)]
+    fn current(&self, psi: Dq<f64>) -> Dq<f64> {
+        Dq::new((psi.d - self.flux_pm_wb) * self.inv_ld, psi.q * self.inv_lq)
+    }
+
+    /// ψ_d = L_d i_d + Φ_f, ψ_q = L_q i_q [Wb].
+    #[inline(always)]
+    fn flux(&self, i: Dq<f64>) -> Dq<f64> {
+        Dq::new(self.ld_h * i.d + self.flux_pm_wb, self.lq_h * i.q)
+    }
+
+    /// W = (3/2)(½L_d i_d² + ½L_q i_q²) [J].
+    #[inline]
+    fn energy_j(&self, psi: Dq<f64>) -> f64 {
+        let i = self.current(psi);
+        0.75 * (self.ld_h * i.d * i.d + self.lq_h * i.q * i.q)
+    }
+}
+
+impl<M: Magnetics> Magnetics for &M {
+    #[inline(always)]
+    fn current(&self, psi: Dq<f64>) -> Dq<f64> {
+        (**self).current(psi)
+    }
+    #[inline(always)]
+    fn flux(&self, i: Dq<f64>) -> Dq<f64> {
+        (**self).flux(i)
+    }
+    #[inline]
+    fn energy_j(&self, psi: Dq<f64>) -> f64 {
+        (**self).energy_j(psi)
+    }
+}
+
+/// One IPMSM with its shaft: parameters, the magnetic model `M` (constant inductances by
+/// default, a borrowed [`crate::fluxmap::FluxMap`] for saturation) and the reciprocals used in the
+/// hot path. R_s, p and the shaft come from `motor` and `mech` in either case.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Machine<M = LinearMagnetics> {
+    /// Electrical parameters (with a flux map, its L_d, L_q, Φ_f are not used by the plant).
     pub motor: MotorParams,
     /// Shaft parameters.
     pub mech: MechParams,
-    inv_ld: f64,
-    inv_lq: f64,
+    mag: M,
     inv_j: f64,
     torque_k: f64,
 }
 
 impl Machine {
-    /// Builds a machine from validated parameters.
+    /// Builds a constant-inductance machine from validated parameters.
     pub fn new(motor: MotorParams, mech: MechParams) -> Result<Self, crate::ParamError> {
         motor.validate()?;
         mech.validate()?;
         Ok(Self {
             motor,
             mech,
-            inv_ld: 1.0 / motor.ld_h,
-            inv_lq: 1.0 / motor.lq_h,
+            mag: LinearMagnetics::new(&motor),
             inv_j: 1.0 / mech.inertia_kgm2,
             torque_k: 1.5 * motor.p(),
         })
     }
+}
 
-    /// Initial state of spec §1.4: ψ_d = Φ_f, ψ_q = 0 (zero current), given speed and angle.
-    pub fn initial_state(&self, speed_mech: f64, theta_mech: f64) -> MachineState {
-        MachineState { psi: Dq::new(self.motor.flux_pm_wb, 0.0), speed_mech, theta_mech }
+impl<M: Magnetics> Machine<M> {
+    /// The same machine (R_s, p, shaft) with the magnetic model `mag` in place of this one's.
+    pub fn with_magnetics<N: Magnetics>(&self, mag: N) -> Machine<N> {
+        Machine { motor: self.motor, mech: self.mech, mag, inv_j: self.inv_j, torque_k: self.torque_k }
     }
 
-    /// Currents from flux: i_d = (ψ_d − Φ_f)/L_d, i_q = ψ_q/L_q [A] (spec §1.1).
+    /// The magnetic model.
+    pub fn magnetics(&self) -> &M {
+        &self.mag
+    }
+
+    /// Initial state of spec §1.4: zero current (ψ = ψ(0): ψ_d = Φ_f, ψ_q = 0 for the linear
+    /// model), given speed and angle.
+    pub fn initial_state(&self, speed_mech: f64, theta_mech: f64) -> MachineState {
+        MachineState { psi: self.mag.flux(Dq::new(0.0, 0.0)), speed_mech, theta_mech }
+    }
+
+    /// Currents from flux i(ψ) [A] (linear: i_d = (ψ_d − Φ_f)/L_d, i_q = ψ_q/L_q, spec §1.1).
     #[inline]
     pub fn current_dq(&self, psi: Dq<f64>) -> Dq<f64> {
-        Dq::new((psi.d - self.motor.flux_pm_wb) * self.inv_ld, psi.q * self.inv_lq)
+        self.mag.current(psi)
     }
 
-    /// Flux from currents: ψ_d = L_d i_d + Φ_f, ψ_q = L_q i_q [Wb].
+    /// Flux from currents ψ(i) [Wb] (linear: ψ_d = L_d i_d + Φ_f, ψ_q = L_q i_q).
     #[inline]
     pub fn flux_dq(&self, i: Dq<f64>) -> Dq<f64> {
-        Dq::new(self.motor.ld_h * i.d + self.motor.flux_pm_wb, self.motor.lq_h * i.q)
+        self.mag.flux(i)
     }
 
     /// Electromagnetic torque T_e = (3/2) p (ψ_d i_q − ψ_q i_d) [N·m] (Eq. 2).
     #[inline]
     pub fn torque(&self, psi: Dq<f64>) -> f64 {
-        let i = self.current_dq(psi);
+        self.torque_at(psi, self.current_dq(psi))
+    }
+
+    /// T_e [N·m] at the flux `psi` [Wb] with its current `i` = i(ψ) [A] already known.
+    #[inline(always)]
+    fn torque_at(&self, psi: Dq<f64>, i: Dq<f64>) -> f64 {
         self.torque_k * (psi.d * i.q - psi.q * i.d)
     }
 
     /// dψ_dq/dt = v_dq − R_s i_dq + ω_e (ψ_q, −ψ_d) [V] (spec §1.1).
     #[inline]
     pub fn flux_derivative(&self, psi: Dq<f64>, v: Dq<f64>, speed_elec: f64) -> Dq<f64> {
-        let i = self.current_dq(psi);
+        self.flux_derivative_at(psi, self.current_dq(psi), v, speed_elec)
+    }
+
+    /// [`Self::flux_derivative`] with i = i(ψ) [A] already known.
+    #[inline(always)]
+    fn flux_derivative_at(&self, psi: Dq<f64>, i: Dq<f64>, v: Dq<f64>, speed_elec: f64) -> Dq<f64> {
         let rs = self.motor.rs_ohm;
         Dq::new(v.d - rs * i.d + speed_elec * psi.q, v.q - rs * i.q - speed_elec * psi.d)
     }
@@ -119,13 +215,12 @@ impl Machine {
         1.5 * self.motor.rs_ohm * (i.d * i.d + i.q * i.q)
     }
 
-    /// Magnetic energy stored in the machine, W = (3/2)(½L_d i_d² + ½L_q i_q²) [J] at the stator flux
-    /// `psi` [Wb] (spec §1.1, amplitude-invariant frame: power (3/2)v·i). With the permanent-magnet
-    /// flux constant, dW/dt = p − p_cu − T_e Ω.
+    /// Magnetic energy stored in the machine W(ψ) [J] at the stator flux `psi` [Wb] (spec §1.1,
+    /// amplitude-invariant frame: power (3/2)v·i; linear: W = (3/2)(½L_d i_d² + ½L_q i_q²)). With the
+    /// permanent-magnet flux constant, dW/dt = p − p_cu − T_e Ω.
     #[inline]
     pub fn magnetic_energy_j(&self, psi: Dq<f64>) -> f64 {
-        let i = self.current_dq(psi);
-        0.75 * (self.motor.ld_h * i.d * i.d + self.motor.lq_h * i.q * i.q)
+        self.mag.energy_j(psi)
     }
 
     /// Full state derivative for stationary-frame voltage `v_ab` and load torque `load_torque` [N·m]
@@ -140,8 +235,9 @@ impl Machine {
     /// dψ/dt of the flux-state model, dΩ/dt from T_e − T_L − friction, dθ_m/dt = Ω.
     #[inline(always)]
     fn derivative_dq(&self, x: &MachineState, v_dq: Dq<f64>, load_torque: f64) -> MachineState {
-        let d_psi = self.flux_derivative(x.psi, v_dq, self.motor.p() * x.speed_mech);
-        let te = self.torque(x.psi);
+        let i = self.current_dq(x.psi);
+        let d_psi = self.flux_derivative_at(x.psi, i, v_dq, self.motor.p() * x.speed_mech);
+        let te = self.torque_at(x.psi, i);
         MachineState {
             psi: d_psi,
             speed_mech: self.acceleration(te, load_torque, x.speed_mech),
@@ -167,7 +263,7 @@ impl Machine {
             i_dq,
             i_ab: i_dq.to_alpha_beta(s, c),
             psi_ab: x.psi.to_alpha_beta(s, c),
-            torque: self.torque(x.psi),
+            torque: self.torque_at(x.psi, i_dq),
             theta_elec,
             speed_mech: x.speed_mech,
         };

@@ -9,7 +9,7 @@ use crate::snapshot::{Held, Snapshot, wrong_kind};
 use evtraction::external::env::{
     EnvSettings, GymEnv, OBS1_NAMES, OBS2_NAMES, StepResult, Test1Env, Test2Env,
 };
-use evtraction::external::{Action, SwitchState, TEST2_OBS_NAMES, Test1Obs};
+use evtraction::external::{Action, Action2, SwitchState, TEST2_OBS_NAMES, Test1Obs};
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict};
@@ -28,13 +28,15 @@ pub(crate) enum Kind {
     Duty,
     /// Test 2, MultiDiscrete([8, 8]).
     Ev,
+    /// Test 2, Box(0, 1, (2, 3)) duty cycles per inverter.
+    EvDuty,
 }
 
 /// One environment (its whole state: what a snapshot copies).
 #[derive(Clone)]
 pub(crate) enum EnvState {
     One { env: Box<Test1Env>, kind: Kind },
-    Two { env: Box<Test2Env> },
+    Two { env: Box<Test2Env>, kind: Kind },
 }
 
 /// A ring of the last [`WINDOW`] rows of a few signals (for `render`).
@@ -81,7 +83,7 @@ fn row1(o: &Test1Obs) -> [f64; 7] {
 #[derive(Clone, Copy, Debug)]
 pub(crate) enum Act {
     One(Action),
-    Two([SwitchState; 2]),
+    Two(Action2),
 }
 
 impl EnvState {
@@ -94,13 +96,13 @@ impl EnvState {
     fn reset(&mut self, seed: u64) -> evtraction::Result<()> {
         match self {
             Self::One { env, .. } => env.reset(seed),
-            Self::Two { env } => env.reset(seed),
+            Self::Two { env, .. } => env.reset(seed),
         }
     }
     fn step(&mut self, a: Act) -> evtraction::Result<StepResult> {
         match (self, a) {
             (Self::One { env, .. }, Act::One(a)) => env.step(a),
-            (Self::Two { env }, Act::Two(a)) => env.step(a),
+            (Self::Two { env, .. }, Act::Two(a)) => env.step(a),
             _ => Err(evtraction::error::config_err("action", "action of another environment kind")),
         }
     }
@@ -108,7 +110,7 @@ impl EnvState {
     fn window_row(&self) -> [f64; 7] {
         match self {
             Self::One { env, .. } => row1(env.raw()),
-            Self::Two { env } => row2(env),
+            Self::Two { env, .. } => row2(env),
         }
     }
     fn write_obs(&self, out: &mut [f32]) {
@@ -119,8 +121,7 @@ impl EnvState {
     }
     fn kind(&self) -> Kind {
         match self {
-            Self::One { kind, .. } => *kind,
-            Self::Two { .. } => Kind::Ev,
+            Self::One { kind, .. } | Self::Two { kind, .. } => *kind,
         }
     }
 }
@@ -144,15 +145,19 @@ fn kind_of(py: Python<'_>, name: &str) -> PyResult<Kind> {
         "dtc" => Ok(Kind::Dtc),
         "duty" => Ok(Kind::Duty),
         "ev" => Ok(Kind::Ev),
-        _ => {
-            Err(config_error(py, Some("kind"), format!("unknown environment kind `{name}` (dtc, duty, ev)")))
-        }
+        "ev-duty" => Ok(Kind::EvDuty),
+        _ => Err(config_error(
+            py,
+            Some("kind"),
+            format!("unknown environment kind `{name}` (dtc, duty, ev, ev-duty)"),
+        )),
     }
 }
 
 /// Reads the episode settings from a dict (unknown keys are a `ConfigError`).
 fn settings(py: Python<'_>, kind: Kind, d: Option<&Bound<'_, PyDict>>) -> PyResult<EnvSettings> {
-    let mut s = if kind == Kind::Ev { EnvSettings::test2() } else { EnvSettings::test1() };
+    let mut s =
+        if matches!(kind, Kind::Ev | Kind::EvDuty) { EnvSettings::test2() } else { EnvSettings::test1() };
     let Some(d) = d else { return Ok(s) };
     for (k, v) in d.iter() {
         let k: String = k.extract()?;
@@ -169,6 +174,7 @@ fn settings(py: Python<'_>, kind: Kind, d: Option<&Bound<'_, PyDict>>) -> PyResu
             "current_limit_a" => s.current_limit_a = if v.is_none() { f64::NAN } else { f()? },
             "speed_limit_rad_s" => s.speed_limit_rad_s = if v.is_none() { f64::NAN } else { f()? },
             "trace" => s.trace = v.extract()?,
+            "builtin_selector" => s.builtin_selector = v.extract()?,
             _ => return Err(config_error(py, Some(&k), format!("unknown environment setting `{k}`"))),
         }
     }
@@ -185,9 +191,9 @@ fn build(
     let text = config_text(py, config, overrides)?;
     let r = catch_unwind(AssertUnwindSafe(|| -> evtraction::Result<EnvState> {
         Ok(match kind {
-            Kind::Ev => {
+            Kind::Ev | Kind::EvDuty => {
                 let cfg = evtraction::test2::load_config(&text, &[])?;
-                EnvState::Two { env: Box::new(Test2Env::new(cfg, set)?) }
+                EnvState::Two { env: Box::new(Test2Env::new(cfg, set)?), kind }
             }
             _ => {
                 let cfg = evtraction::config::load_test1(&text, &[])?;
@@ -232,7 +238,20 @@ fn action(py: Python<'_>, kind: Kind, a: &Bound<'_, PyAny>) -> PyResult<Act> {
             if c.iter().any(|x| !(0..=7).contains(x)) {
                 return Err(bad(format!("switch states must be 0..=7 (got {c:?})")));
             }
-            Ok(Act::Two([SwitchState(c[0] as u8), SwitchState(c[1] as u8)]))
+            Ok(Act::Two(Action2::Switch([SwitchState(c[0] as u8), SwitchState(c[1] as u8)])))
+        }
+        Kind::EvDuty => {
+            let d: [[f64; 3]; 2] = match a.extract::<numpy::PyReadonlyArray2<f32>>() {
+                Ok(arr) => {
+                    let x = arr.as_array();
+                    if x.shape() != [2, 3] {
+                        return Err(bad(format!("expected (2, 3) duty cycles, got {:?}", x.shape())));
+                    }
+                    core::array::from_fn(|s| core::array::from_fn(|l| x[[s, l]] as f64))
+                }
+                Err(_) => a.extract().map_err(|_| bad(format!("expected (2, 3) duty cycles, got {a}")))?,
+            };
+            Action2::duties(d).map(Act::Two)
         }
     };
     r.map_err(|e| engine_error(py, e))
@@ -415,7 +434,7 @@ impl EnvCore {
         let r = py.detach(|| {
             catch_unwind(AssertUnwindSafe(|| match st {
                 EnvState::One { env, .. } => env.restore_episode(seed, &log),
-                EnvState::Two { env } => env.restore_episode(seed, &log),
+                EnvState::Two { env, .. } => env.restore_episode(seed, &log),
             }))
         });
         guarded(py, r)?;
@@ -425,16 +444,60 @@ impl EnvCore {
     }
 }
 
+/// One environment of a [`VecEnvCore`] with its autoreset bookkeeping.
+#[derive(Clone)]
+struct Slot {
+    env: EnvState,
+    /// The episode ended at the last step: the next step resets instead.
+    needs_reset: bool,
+    /// The engine seed of the episode in progress (autoresets draw from it).
+    seed: u64,
+}
+
+impl Slot {
+    /// One step of the vector (next-step autoreset), its results written to `obs`, `rew`,
+    /// `term`, `trunc`.
+    #[inline]
+    fn step(
+        &mut self,
+        a: Act,
+        obs: &mut [f32],
+        rew: &mut f64,
+        term: &mut bool,
+        trunc: &mut bool,
+    ) -> evtraction::Result<()> {
+        let r = if self.needs_reset {
+            self.seed = next_seed(self.seed);
+            self.env.reset(self.seed)?;
+            self.needs_reset = false;
+            StepResult::default()
+        } else {
+            let r = self.env.step(a)?;
+            self.needs_reset = r.terminated || r.truncated;
+            r
+        };
+        self.env.write_obs(obs);
+        (*rew, *term, *trunc) = (r.reward, r.terminated, r.truncated);
+        Ok(())
+    }
+}
+
 /// N environments of one kind stepped in one call, the GIL released, with gymnasium's
 /// next-step autoreset: after an episode ends, that environment's next ``step`` resets it (the
 /// action is ignored, reward 0, not terminated, not truncated).
+///
+/// The observations, rewards and flags are written by the stepping loop straight into numpy
+/// arrays allocated before the GIL is released (no intermediate buffers, no per-environment
+/// Python objects); with ``threads > 1`` each worker steps and writes its own block of
+/// environments.
 #[pyclass(module = "evtraction_rs")]
 pub(crate) struct VecEnvCore {
-    envs: Vec<EnvState>,
-    needs_reset: Vec<bool>,
-    seeds: Vec<u64>,
+    slots: Vec<Slot>,
     threads: usize,
     kind: Kind,
+    obs_len: usize,
+    /// Nanoseconds spent in the Rust stepping loop (without the GIL) since construction.
+    native_ns: u64,
 }
 
 /// The next autoreset seed of an environment (splitmix64 of the last one).
@@ -445,11 +508,31 @@ fn next_seed(s: u64) -> u64 {
     z ^ (z >> 31)
 }
 
+/// The worker threads for `n` environments: `requested`, or with 0 one per available core
+/// once there are at least 16 environments per thread (below that, waking a worker costs more
+/// than it saves).
+fn thread_count(requested: usize, n: usize) -> usize {
+    if requested > 0 {
+        return requested;
+    }
+    let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
+    cores.min(n / 16).max(1)
+}
+
+/// The four result arrays of a vector step, written in place from Rust.
+type StepArrays<'py> = (
+    Bound<'py, PyArray2<f32>>,
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<bool>>,
+    Bound<'py, PyArray1<bool>>,
+);
+
 #[pymethods]
 impl VecEnvCore {
     /// ``VecEnvCore(kind, num_envs, threads=1, config=None, settings=None, **overrides)``.
     /// ``threads > 1`` splits the environments over that many worker threads (results do not
-    /// depend on it: each environment is stepped by one thread, in its own order).
+    /// depend on it: each environment is stepped by one thread, in its own order); ``threads=0``
+    /// chooses (one per core once there are at least 16 environments per core).
     #[new]
     #[pyo3(signature = (kind, num_envs, threads=1, config=None, settings=None, **overrides))]
     fn new(
@@ -468,113 +551,135 @@ impl VecEnvCore {
         let set = self::settings(py, kind, settings)?;
         let one = build(py, kind, config, overrides, set)?;
         Ok(Self {
-            envs: vec![one; num_envs],
-            needs_reset: vec![false; num_envs],
-            seeds: vec![0; num_envs],
-            threads: threads.max(1),
+            obs_len: one.obs_len(),
+            slots: vec![Slot { env: one, needs_reset: false, seed: 0 }; num_envs],
+            threads: thread_count(threads, num_envs),
             kind,
+            native_ns: 0,
         })
     }
 
     /// Number of environments.
     #[getter]
     fn num_envs(&self) -> usize {
-        self.envs.len()
+        self.slots.len()
     }
 
     /// Length of one normalised observation.
     #[getter]
     fn obs_len(&self) -> usize {
-        self.envs[0].obs_len()
+        self.obs_len
+    }
+
+    /// Worker threads in use (1: the calling thread alone).
+    #[getter]
+    fn threads(&self) -> usize {
+        self.threads
+    }
+
+    /// Seconds spent in the native stepping loop (GIL released) since construction: with the
+    /// caller's wall time it splits a rollout into its Rust and Python parts.
+    #[getter]
+    fn native_seconds(&self) -> f64 {
+        self.native_ns as f64 * 1e-9
     }
 
     /// Resets every environment; environment i gets ``seeds[i]``. Returns obs (N, L) float32.
     fn reset<'py>(&mut self, py: Python<'py>, seeds: Vec<u64>) -> PyResult<Bound<'py, PyArray2<f32>>> {
-        if seeds.len() != self.envs.len() {
+        if seeds.len() != self.slots.len() {
             return Err(config_error(
                 py,
                 Some("seed"),
-                format!("{} seeds for {} envs", seeds.len(), self.envs.len()),
+                format!("{} seeds for {} envs", seeds.len(), self.slots.len()),
             ));
         }
-        let (envs, threads) = (&mut self.envs, self.threads);
+        let (slots, threads) = (&mut self.slots, self.threads);
         let r = py.detach(|| {
             catch_unwind(AssertUnwindSafe(|| -> evtraction::Result<()> {
-                for_each(envs, threads, |i, e| e.reset(seeds[i]))?;
-                Ok(())
+                for_each(slots, threads, |i, s| {
+                    s.env.reset(seeds[i])?;
+                    s.seed = seeds[i];
+                    s.needs_reset = false;
+                    Ok(())
+                })
             }))
         });
         guarded(py, r)?;
-        self.seeds.clone_from(&seeds);
-        self.needs_reset.iter_mut().for_each(|f| *f = false);
-        Ok(self.observations(py))
+        let l = self.obs_len;
+        let obs = PyArray2::<f32>::zeros(py, [self.slots.len(), l], false);
+        {
+            // SAFETY: `obs` was just created here and is not shared with anything yet.
+            let o = unsafe { obs.as_slice_mut() }.expect("a new array is contiguous");
+            for (s, out) in self.slots.iter().zip(o.chunks_exact_mut(l)) {
+                s.env.write_obs(out);
+            }
+        }
+        Ok(obs)
     }
 
     /// One action per environment → ``(obs (N, L) float32, rewards (N,) float64, terminated (N,),
     /// truncated (N,))``. ``actions``: int (N,) for ``dtc``, float (N, 3) for ``duty``, int (N, 2)
-    /// for ``ev``.
-    #[allow(clippy::type_complexity)]
-    fn step<'py>(
-        &mut self,
-        py: Python<'py>,
-        actions: &Bound<'py, PyAny>,
-    ) -> PyResult<(
-        Bound<'py, PyArray2<f32>>,
-        Bound<'py, PyArray1<f64>>,
-        Bound<'py, PyArray1<bool>>,
-        Bound<'py, PyArray1<bool>>,
-    )> {
-        let n = self.envs.len();
+    /// for ``ev``, float (N, 2, 3) for ``ev-duty`` (numpy arrays of these dtypes are read without
+    /// conversion).
+    fn step<'py>(&mut self, py: Python<'py>, actions: &Bound<'py, PyAny>) -> PyResult<StepArrays<'py>> {
+        let n = self.slots.len();
+        let l = self.obs_len;
         let acts = self.actions(py, actions)?;
-        let mut res = vec![StepResult::default(); n];
-        let (envs, flags, seeds, threads) =
-            (&mut self.envs, &mut self.needs_reset, &mut self.seeds, self.threads);
-        let r = py.detach(|| {
-            catch_unwind(AssertUnwindSafe(|| -> evtraction::Result<()> {
-                let mut work: Vec<(&mut EnvState, &mut bool, &mut u64, &mut StepResult, Act)> = envs
-                    .iter_mut()
-                    .zip(flags.iter_mut())
-                    .zip(seeds.iter_mut())
-                    .zip(res.iter_mut())
-                    .zip(acts.iter())
-                    .map(|((((e, f), s), r), a)| (e, f, s, r, *a))
-                    .collect();
-                let one = |w: &mut (&mut EnvState, &mut bool, &mut u64, &mut StepResult, Act)| {
-                    let (e, f, s, r, a) = w;
-                    if **f {
-                        **s = next_seed(**s);
-                        e.reset(**s)?;
-                        **r = StepResult::default();
-                        **f = false;
+        let obs = PyArray2::<f32>::zeros(py, [n, l], false);
+        let rew = PyArray1::<f64>::zeros(py, n, false);
+        let term = PyArray1::<bool>::zeros(py, n, false);
+        let trunc = PyArray1::<bool>::zeros(py, n, false);
+        {
+            // SAFETY: the four arrays were just created here; nothing else holds them until they
+            // are returned, so these are the only references to their data.
+            let (o, r, te, tr) = unsafe {
+                (
+                    obs.as_slice_mut().expect("contiguous"),
+                    rew.as_slice_mut().expect("contiguous"),
+                    term.as_slice_mut().expect("contiguous"),
+                    trunc.as_slice_mut().expect("contiguous"),
+                )
+            };
+            let (slots, threads) = (&mut self.slots, self.threads);
+            let t0 = std::time::Instant::now();
+            let res = py.detach(|| {
+                catch_unwind(AssertUnwindSafe(|| -> evtraction::Result<()> {
+                    let block = |s: &mut [Slot],
+                                 a: &[Act],
+                                 o: &mut [f32],
+                                 r: &mut [f64],
+                                 te: &mut [bool],
+                                 tr: &mut [bool]|
+                     -> evtraction::Result<()> {
+                        for (i, s) in s.iter_mut().enumerate() {
+                            s.step(a[i], &mut o[i * l..(i + 1) * l], &mut r[i], &mut te[i], &mut tr[i])?;
+                        }
+                        Ok(())
+                    };
+                    if threads > 1 && n > 1 {
+                        let c = n.div_ceil(threads);
+                        slots
+                            .par_chunks_mut(c)
+                            .zip(acts.par_chunks(c))
+                            .zip(o.par_chunks_mut(c * l))
+                            .zip(r.par_chunks_mut(c))
+                            .zip(te.par_chunks_mut(c))
+                            .zip(tr.par_chunks_mut(c))
+                            .try_for_each(|(((((s, a), o), r), te), tr)| block(s, a, o, r, te, tr))
                     } else {
-                        **r = e.step(*a)?;
-                        **f = r.terminated || r.truncated;
+                        block(slots, &acts, o, r, te, tr)
                     }
-                    Ok(())
-                };
-                if threads > 1 && work.len() > 1 {
-                    let chunk = work.len().div_ceil(threads);
-                    work.par_chunks_mut(chunk).try_for_each(|c| c.iter_mut().try_for_each(one))
-                } else {
-                    work.iter_mut().try_for_each(one)
-                }
-            }))
-        });
-        guarded(py, r)?;
-        let rew: Vec<f64> = res.iter().map(|r| r.reward).collect();
-        let term: Vec<bool> = res.iter().map(|r| r.terminated).collect();
-        let trunc: Vec<bool> = res.iter().map(|r| r.truncated).collect();
-        Ok((
-            self.observations(py),
-            PyArray1::from_vec(py, rew),
-            PyArray1::from_vec(py, term),
-            PyArray1::from_vec(py, trunc),
-        ))
+                }))
+            });
+            self.native_ns += t0.elapsed().as_nanos() as u64;
+            guarded(py, res)?;
+        }
+        Ok((obs, rew, term, trunc))
     }
 
     /// The raw observation of environment ``i`` (see ``EnvCore.raw``).
     fn raw_array<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        match self.envs.get(i) {
+        match self.slots.get(i).map(|s| &s.env) {
             Some(EnvState::One { env, .. }) => Ok(PyArray1::from_slice(py, &env.raw().to_array())),
             Some(EnvState::Two { env, .. }) => Ok(PyArray1::from_vec(py, env.raw().to_vec())),
             None => Err(pyo3::exceptions::PyIndexError::new_err(format!("no environment {i}"))),
@@ -583,38 +688,35 @@ impl VecEnvCore {
 }
 
 impl VecEnvCore {
-    fn observations<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f32>> {
-        let l = self.envs[0].obs_len();
-        let mut buf = vec![0f32; self.envs.len() * l];
-        for (e, out) in self.envs.iter().zip(buf.chunks_exact_mut(l)) {
-            e.write_obs(out);
-        }
-        PyArray1::from_vec(py, buf).reshape([self.envs.len(), l]).expect("N x L")
-    }
-
+    /// The actions as engine actions; numpy arrays of the documented dtypes are read in place.
     fn actions(&self, py: Python<'_>, a: &Bound<'_, PyAny>) -> PyResult<Vec<Act>> {
-        let n = self.envs.len();
+        let n = self.slots.len();
         let bad = |m: String| config_error(py, Some("action"), m);
         let wrap = |r: evtraction::Result<Action>| r.map(Act::One).map_err(|e| engine_error(py, e));
+        let switch = |c: i64| u8::try_from(c).ok().filter(|c| *c <= 7);
         match self.kind {
             Kind::Dtc => {
-                let v: Vec<i64> = a.extract().map_err(|_| bad("expected N ints 0..=7".into()))?;
+                let fast = a
+                    .cast::<PyArray1<i64>>()
+                    .ok()
+                    .and_then(|x| x.readonly().as_slice().ok().map(<[i64]>::to_vec));
+                let v: Vec<i64> = match fast {
+                    Some(v) => v,
+                    None => a.extract().map_err(|_| bad("expected N ints 0..=7".into()))?,
+                };
                 if v.len() != n {
                     return Err(bad(format!("{} actions for {n} envs", v.len())));
                 }
-                v.iter().map(|&c| wrap(Action::switch(u8::try_from(c).unwrap_or(u8::MAX)))).collect()
+                v.iter()
+                    .map(|&c| match switch(c) {
+                        Some(c) => Ok(Act::One(Action::Switch(SwitchState(c)))),
+                        None => wrap(Action::switch(u8::MAX)),
+                    })
+                    .collect()
             }
             Kind::Duty => {
-                let arr: PyReadonlyArray2<f64> = match a.extract::<PyReadonlyArray2<f64>>() {
-                    Ok(x) => x,
-                    Err(_) => {
-                        let np = py.import("numpy")?;
-                        np.call_method1("asarray", (a, "float64"))?
-                            .extract()
-                            .map_err(|_| bad("expected (N, 3) duties".into()))?
-                    }
-                };
-                let x = arr.as_array();
+                let x = duty_array(py, a).map_err(|_| bad(format!("expected ({n}, 3) duties")))?;
+                let x = x.as_array();
                 if x.shape() != [n, 3] {
                     return Err(bad(format!("expected ({n}, 3) duties, got {:?}", x.shape())));
                 }
@@ -631,12 +733,22 @@ impl VecEnvCore {
                     return Err(bad(format!("{} actions for {n} envs", v.len())));
                 }
                 v.iter()
-                    .map(|c| {
-                        if c.iter().any(|x| !(0..=7).contains(x)) {
-                            Err(bad(format!("switch states must be 0..=7 (got {c:?})")))
-                        } else {
-                            Ok(Act::Two([SwitchState(c[0] as u8), SwitchState(c[1] as u8)]))
-                        }
+                    .map(|c| match (switch(c[0]), switch(c[1])) {
+                        (Some(a), Some(b)) => Ok(Act::Two(Action2::Switch([SwitchState(a), SwitchState(b)]))),
+                        _ => Err(bad(format!("switch states must be 0..=7 (got {c:?})"))),
+                    })
+                    .collect()
+            }
+            Kind::EvDuty => {
+                let x = duty_array(py, a).map_err(|_| bad(format!("expected ({n}, 2, 3) duties")))?;
+                let x = x.as_array();
+                if x.shape() != [n, 2, 3] {
+                    return Err(bad(format!("expected ({n}, 2, 3) duties, got {:?}", x.shape())));
+                }
+                (0..n)
+                    .map(|i| {
+                        let d = |s: usize| [x[[i, s, 0]], x[[i, s, 1]], x[[i, s, 2]]];
+                        Action2::duties([d(0), d(1)]).map(Act::Two).map_err(|e| engine_error(py, e))
                     })
                     .collect()
             }
@@ -644,11 +756,19 @@ impl VecEnvCore {
     }
 }
 
-/// Runs `f(i, env)` over every environment, split over `threads` rayon workers (`1`: inline).
+/// `a` as a float64 numpy array (converted with ``numpy.asarray`` unless it already is one).
+fn duty_array<'py>(py: Python<'py>, a: &Bound<'py, PyAny>) -> PyResult<numpy::PyReadonlyArrayDyn<'py, f64>> {
+    match a.extract::<numpy::PyReadonlyArrayDyn<f64>>() {
+        Ok(x) => Ok(x),
+        Err(_) => py.import("numpy")?.call_method1("asarray", (a, "float64"))?.extract(),
+    }
+}
+
+/// Runs `f(i, slot)` over every environment, split over `threads` rayon workers (`1`: inline).
 fn for_each(
-    envs: &mut [EnvState],
+    envs: &mut [Slot],
     threads: usize,
-    f: impl Fn(usize, &mut EnvState) -> evtraction::Result<()> + Sync,
+    f: impl Fn(usize, &mut Slot) -> evtraction::Result<()> + Sync,
 ) -> evtraction::Result<()> {
     if threads > 1 && envs.len() > 1 {
         let chunk = envs.len().div_ceil(threads);

@@ -59,7 +59,8 @@ impl Simulation {
             let (text, ov) = crate::sized("test1", &text)?;
             let cfg = config::load_test1(&text, &ov)?;
             let net = weights.as_deref().map(evtraction::models::parse).transpose()?;
-            Ok((Test1Sim::with_network(cfg, net)?, config::to_toml(&cfg)))
+            let printed = config::to_toml(&cfg);
+            Ok((Test1Sim::with_network(cfg, net)?, printed))
         }));
         Ok(Self { core: Stepped::new(guarded(py, r)?), log: EventLog::default(), weights })
     }

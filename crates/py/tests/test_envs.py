@@ -14,6 +14,9 @@ import evtraction_rs.envs as envs
 from conftest import REPO, SHORT
 
 IDS = ["evtraction/IPMSM-DTC-v0", "evtraction/IPMSM-Duty-v0", "evtraction/EV-SharedInverter-v0"]
+# Every action type: the three ids, and the vehicle with per-inverter duty cycles.
+VARIANTS = [(i, {}) for i in IDS] + [("evtraction/EV-SharedInverter-v0", {"action_type": "duty"})]
+VARIANT_IDS = ["dtc", "duty", "ev", "ev-duty"]
 
 
 def example(name):
@@ -23,9 +26,9 @@ def example(name):
     return mod
 
 
-@pytest.mark.parametrize("env_id", IDS)
-def test_check_env_passes_and_render_gives_an_rgb_array(env_id):
-    env = gym.make(env_id, render_mode="rgb_array")
+@pytest.mark.parametrize("env_id,kw", VARIANTS, ids=VARIANT_IDS)
+def test_check_env_passes_and_render_gives_an_rgb_array(env_id, kw):
+    env = gym.make(env_id, render_mode="rgb_array", **kw)
     check_env(env.unwrapped)
     env.reset(seed=1)
     for _ in range(20):
@@ -34,9 +37,9 @@ def test_check_env_passes_and_render_gives_an_rgb_array(env_id):
     assert img.dtype == np.uint8 and img.ndim == 3 and img.shape[2] == 3 and img.std() > 0
 
 
-@pytest.mark.parametrize("env_id", IDS)
-def test_reset_with_a_seed_is_deterministic_and_the_seed_matters(env_id):
-    env = gym.make(env_id, ref_hold_steps=10)
+@pytest.mark.parametrize("env_id,kw", VARIANTS, ids=VARIANT_IDS)
+def test_reset_with_a_seed_is_deterministic_and_the_seed_matters(env_id, kw):
+    env = gym.make(env_id, ref_hold_steps=10, **kw)
 
     def episode(seed):
         obs, _ = env.reset(seed=seed)
@@ -77,9 +80,9 @@ def test_invalid_actions_and_settings_are_config_errors():
         envs.IPMSMDTCEnv(no_such_setting=1)
 
 
-@pytest.mark.parametrize("env_id", IDS)
-def test_env_snapshot_restore_is_exact_and_envs_pickle(env_id):
-    env = gym.make(env_id, trace=True).unwrapped
+@pytest.mark.parametrize("env_id,kw", VARIANTS, ids=VARIANT_IDS)
+def test_env_snapshot_restore_is_exact_and_envs_pickle(env_id, kw):
+    env = gym.make(env_id, trace=True, **kw).unwrapped
     env.reset(seed=2)
     env.action_space.seed(0)
     acts = [env.action_space.sample() for _ in range(60)]
@@ -132,15 +135,16 @@ def test_simulation_and_vehicle_simulation_snapshot_restore_and_pickle():
     assert v2.digest == d2
 
 
-@pytest.mark.parametrize("env_id", IDS)
-def test_vector_env_matches_single_envs_for_any_thread_count_and_autoresets(env_id):
+@pytest.mark.parametrize("env_id,kw", VARIANTS, ids=VARIANT_IDS)
+def test_vector_env_matches_single_envs_for_any_thread_count_and_autoresets(env_id, kw):
     n, steps = 4, 30
     rng = np.random.default_rng(0)
-    single = gym.make(env_id, episode_steps=12).action_space
+    single = gym.make(env_id, episode_steps=12, **kw).action_space
+    single.seed(1)
     acts = [np.stack([single.sample() for _ in range(n)]) for _ in range(steps)]
     outs = []
-    for threads in (1, 2):
-        v = envs.VectorEnv(env_id, num_envs=n, threads=threads, episode_steps=12)
+    for threads in (1, 2, 0):
+        v = envs.VectorEnv(env_id, num_envs=n, threads=threads, episode_steps=12, **kw)
         obs, _ = v.reset(seed=7)
         assert v.observation_space.contains(obs)
         rows = [obs]
@@ -148,11 +152,11 @@ def test_vector_env_matches_single_envs_for_any_thread_count_and_autoresets(env_
             o, r, term, trunc, _ = v.step(a)
             rows.append(np.column_stack([o, r, term, trunc]))
         outs.append(np.concatenate([x.reshape(-1) for x in rows]))
-    assert np.array_equal(outs[0], outs[1])
+    assert np.array_equal(outs[0], outs[1]) and np.array_equal(outs[0], outs[2])
     # Environment i of the vector is the single environment reset with seed 7 + i.
-    e = gym.make(env_id, episode_steps=12).unwrapped
+    e = gym.make(env_id, episode_steps=12, **kw).unwrapped
     o0, _ = e.reset(seed=7 + 2)
-    v = envs.VectorEnv(env_id, num_envs=n, episode_steps=12)
+    v = envs.VectorEnv(env_id, num_envs=n, episode_steps=12, **kw)
     obs, _ = v.reset(seed=7)
     assert np.array_equal(obs[2], o0)
     for k in range(12):
@@ -163,6 +167,43 @@ def test_vector_env_matches_single_envs_for_any_thread_count_and_autoresets(env_
     o, r, term, trunc, _ = v.step(acts[12])  # next-step autoreset
     assert (r == 0).all() and not term.any() and not trunc.any()
     assert rng is not None
+
+
+def test_vehicle_duty_actions_at_the_rails_equal_switch_states_and_bad_duties_are_errors():
+    sw = envs.EVSharedInverterEnv(trace=True, random_reference=False)
+    du = envs.EVSharedInverterEnv(trace=True, random_reference=False, action_type="duty")
+    assert du.action_space.shape == (2, 3)
+    sw.reset(seed=0)
+    du.reset(seed=0)
+    legs = lambda c: [(c >> 2) & 1, (c >> 1) & 1, c & 1]  # noqa: E731
+    for k in range(50):
+        a = [k % 8, (3 * k + 1) % 8]
+        o1, r1, *_ = sw.step(a)
+        o2, r2, *_ = du.step(np.array([legs(a[0]), legs(a[1])], dtype=np.float32))
+        assert np.array_equal(o1, o2) and r1 == r2
+    assert sw.digest == du.digest
+    # Interior duties are integrated as PWM: a different trajectory from the rails.
+    du.step(np.full((2, 3), 0.5, dtype=np.float32))
+    sw.step([0, 0])
+    assert not np.array_equal(du.raw_array(), sw.raw_array())
+    with pytest.raises(ev.ConfigError):
+        du.step(np.array([[0.5, 1.5, 0.0], [0.0, 0.0, 0.0]], dtype=np.float32))
+    with pytest.raises(ValueError):
+        envs.EVSharedInverterEnv(action_type="pwm")
+
+
+@pytest.mark.parametrize("env_id,kw", VARIANTS, ids=VARIANT_IDS)
+def test_builtin_selector_off_gives_the_same_episode(env_id, kw):
+    def run(on):
+        e = gym.make(env_id, builtin_selector=on, **kw).unwrapped
+        e.action_space.seed(3)
+        out = [e.reset(seed=5)[0]]
+        for _ in range(60):
+            o, r, *_ = e.step(e.action_space.sample())
+            out.append(np.append(o, r))
+        return np.concatenate(out)
+
+    assert np.array_equal(run(True), run(False))
 
 
 def test_example_random_policy_runs():

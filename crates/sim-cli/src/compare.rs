@@ -25,11 +25,12 @@ pub struct Row {
 }
 
 fn row(label: &str, cfg: Test1Config, dtc: bool) -> Result<Row> {
+    let (torque_band_nm, flux_band_wb) = (cfg.control.torque_band_nm, cfg.control.flux_band_wb);
     let (m, _) = test1::run(cfg)?;
     Ok(Row {
         label: label.to_string(),
-        torque_band_nm: dtc.then_some(cfg.control.torque_band_nm),
-        flux_band_wb: dtc.then_some(cfg.control.flux_band_wb),
+        torque_band_nm: dtc.then_some(torque_band_nm),
+        flux_band_wb: dtc.then_some(flux_band_wb),
         pre: m.windows.pre,
         post: m.windows.post,
         trace_sha256: m.trace_sha256,
@@ -39,7 +40,7 @@ fn row(label: &str, cfg: Test1Config, dtc: bool) -> Result<Row> {
 /// Runs the comparison from `base` (speed source and everything else as given).
 pub fn run(base: &Test1Config) -> Result<Vec<Row>> {
     let with = |c: ControllerKind, model: DtncModel| {
-        let mut cfg = *base;
+        let mut cfg = base.clone();
         cfg.control.controller = c;
         cfg.control.dtnc_model = model;
         cfg

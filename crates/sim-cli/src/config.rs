@@ -55,8 +55,147 @@ pub enum Precision {
     F64,
     /// f32, the scalar of the Cortex-M4F firmware: the same generic controller code
     /// ([`dtc::link::DriveUnit`]) with its inputs rounded to f32 at the sampling instant and the
-    /// DTNC weights cast as `crates/fw/build.rs` does. Test 1 with `dtc` or `dtnc` only.
+    /// DTNC weights cast as `crates/fw/build.rs` does. Test 1 with `dtc` or `dtnc`
+    /// ([`dtc::link::DriveUnit`]) and Test 2 (its two master–slave drives,
+    /// [`dtc::link::PairUnit`]); the plant and the vehicle stay f64.
     F32,
+}
+
+/// The plant's magnetic model (`[motor] model`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum MagneticModel {
+    /// Constant L_d, L_q, Φ_f (spec §1.1). Default.
+    #[default]
+    Linear,
+    /// Saturation from the flux map `flux_map_csv` (`docs/SATURATION.md`, [`pmsm::fluxmap`]):
+    /// the plant inverts the map and the controller's ψ*(T*) comes from the map's MTPA.
+    FluxMap,
+}
+
+/// `[motor]`: the Table 1 parameters ([`MotorParams`], its fields directly in the section) and the
+/// magnetic model. Reads through to the parameters (`cfg.motor.ld_h`). With `model = "flux_map"`
+/// the plant's flux linkage comes from the map; R_s, p, I_max and V_sn from the parameters, and
+/// the controller's estimator and observer keep the parameters' L_d, L_q, Φ_f.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MotorConfig {
+    /// Table 1 parameters (`table1_reproduce` by default).
+    pub params: MotorParams,
+    /// `linear` (default) or `flux_map`.
+    pub model: MagneticModel,
+    /// Path of the flux-map CSV (`model = "flux_map"`), relative to the working directory, e.g.
+    /// `models/flux-maps/table1-saturated.csv`. Default none.
+    pub flux_map_csv: Option<String>,
+    /// With a flux map: the controller's ψ*(T*) from the map's MTPA (true, default) or from the
+    /// closed-form MTPA of the linear parameters (false: a controller that ignores saturation).
+    pub flux_map_mtpa: bool,
+}
+
+impl Default for MotorConfig {
+    /// Table 1 (`table1_reproduce`), linear.
+    fn default() -> Self {
+        Self::linear(MotorParams::default())
+    }
+}
+
+impl MotorConfig {
+    /// The linear machine with parameters `params`.
+    pub fn linear(params: MotorParams) -> Self {
+        Self { params, model: MagneticModel::Linear, flux_map_csv: None, flux_map_mtpa: true }
+    }
+
+    /// Validates the parameters and the model fields, naming the field.
+    pub fn validate(&self) -> Result<()> {
+        self.params.validate()?;
+        match (self.model, &self.flux_map_csv) {
+            (MagneticModel::FluxMap, None) => {
+                Err(config_err("motor.flux_map_csv", "is required with model = \"flux_map\""))
+            }
+            (MagneticModel::FluxMap, Some(p)) if p.trim().is_empty() => {
+                Err(config_err("motor.flux_map_csv", "must be a file path"))
+            }
+            (MagneticModel::Linear, Some(_)) => {
+                Err(config_err("motor.flux_map_csv", "is only used with model = \"flux_map\""))
+            }
+            (MagneticModel::Linear, None) if !self.flux_map_mtpa => {
+                Err(config_err("motor.flux_map_mtpa", "is only used with model = \"flux_map\""))
+            }
+            _ => Ok(()),
+        }
+    }
+
+    /// Reads and validates the flux map (`model = "flux_map"`; `None` for the linear model). A
+    /// reciprocity mismatch above [`pmsm::fluxmap::RECIPROCITY_WARN`] is returned as a warning.
+    pub fn load_flux_map(&self) -> Result<Option<(pmsm::fluxmap::FluxMap, Option<String>)>> {
+        let (MagneticModel::FluxMap, Some(path)) = (self.model, &self.flux_map_csv) else {
+            return Ok(None);
+        };
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| config_err("motor.flux_map_csv", format!("cannot read `{path}`: {e}")))?;
+        let map = pmsm::fluxmap::FluxMap::from_csv_str(&text)
+            .map_err(|e| config_err("motor.flux_map_csv", format!("`{path}`: {e}")))?;
+        let r = map.reciprocity();
+        let warning = (r.relative > pmsm::fluxmap::RECIPROCITY_WARN)
+            .then(|| format!("motor.flux_map_csv `{path}`: the map is not quite reciprocal: {r}"));
+        Ok(Some((map, warning)))
+    }
+}
+
+impl core::ops::Deref for MotorConfig {
+    type Target = MotorParams;
+    fn deref(&self) -> &MotorParams {
+        &self.params
+    }
+}
+
+impl core::ops::DerefMut for MotorConfig {
+    fn deref_mut(&mut self) -> &mut MotorParams {
+        &mut self.params
+    }
+}
+
+impl Serialize for MotorConfig {
+    /// The parameters' fields, then `model`, `flux_map_csv` and `flux_map_mtpa` where they differ
+    /// from the defaults (so a linear config prints as before).
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        use serde::ser::Error;
+        let mut t = toml::Table::try_from(self.params).map_err(S::Error::custom)?;
+        if self.model != MagneticModel::Linear {
+            t.insert("model".into(), toml::Value::try_from(self.model).map_err(S::Error::custom)?);
+        }
+        if let Some(p) = &self.flux_map_csv {
+            t.insert("flux_map_csv".into(), toml::Value::String(p.clone()));
+        }
+        if !self.flux_map_mtpa {
+            t.insert("flux_map_mtpa".into(), toml::Value::Boolean(false));
+        }
+        t.serialize(s)
+    }
+}
+
+impl<'de> Deserialize<'de> for MotorConfig {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        use serde::de::Error;
+        let mut t = toml::Table::deserialize(d)?;
+        let model = match t.remove("model") {
+            None => MagneticModel::Linear,
+            Some(v) => MagneticModel::deserialize(v)
+                .map_err(|e| D::Error::custom(format!("motor.model: {e} (linear, flux_map)")))?,
+        };
+        let flux_map_csv = match t.remove("flux_map_csv") {
+            None => None,
+            Some(toml::Value::String(p)) => Some(p),
+            Some(_) => return Err(D::Error::custom("motor.flux_map_csv: must be a string")),
+        };
+        let flux_map_mtpa = match t.remove("flux_map_mtpa") {
+            None => true,
+            Some(toml::Value::Boolean(b)) => b,
+            Some(_) => return Err(D::Error::custom("motor.flux_map_mtpa: must be a boolean")),
+        };
+        let params = MotorParams::deserialize(toml::Value::Table(t))
+            .map_err(|e| D::Error::custom(format!("{e} (or `model`, `flux_map_csv`, `flux_map_mtpa`)")))?;
+        Ok(Self { params, model, flux_map_csv, flux_map_mtpa })
+    }
 }
 
 /// MRAS observer settings (spec §5.2–§5.4); its machine model is the controller's model
@@ -188,6 +327,28 @@ pub struct ControlConfig {
     pub delay_one_sample: bool,
     /// Voltage cap on ψ* (spec §4.2). Default false.
     pub flux_cap: bool,
+    /// Field weakening above base speed (`dtc::field_weakening`, docs/FIELD_WEAKENING.md):
+    /// ψ* = min(ψ_MTPA(T*), ψ_max) with ψ_max = k V_dc/(√3 |ω̂_e|), and T* limited to what the
+    /// current limit and MTPV allow at ψ_max. Test 1 with the f64 controller; replaces
+    /// `flux_cap`. Default false (left out of a printed config while false).
+    #[serde(skip_serializing_if = "is_false")]
+    pub field_weakening: bool,
+    /// Voltage margin k of the field-weakening flux limit, 0 < k ≤ 1. Default 0.95 (the k_v of
+    /// spec §4.2; left out of a printed config while 0.95).
+    #[serde(skip_serializing_if = "is_default_margin")]
+    pub fw_voltage_margin: f64,
+    /// Include the R̂_s drop in the field-weakening voltage limit,
+    /// ω̂_e ψ + R̂_s |T*|/((3/2) p ψ) ≤ k V_dc/√3 (false: neglected, the spec's convention of
+    /// Eq. 21). Default false (left out of a printed config while false).
+    #[serde(skip_serializing_if = "is_false")]
+    pub fw_stator_resistance: bool,
+    /// Dead-time compensation t̂_d [s] of the controller's applied-voltage reconstruction (the
+    /// voltage v(k−1) that the flux estimator and the MRAS integrate, docs/INVERTER.md): each leg
+    /// edge adds the pole-voltage error of a dead interval t̂_d whose diode the leg current's sign
+    /// chooses, averaging ΔV̄ = −t̂_d f_leg V_dc sign(i) per leg. Test 1 with the f64 controller;
+    /// 0 ≤ t̂_d < T_s/2. Default 0 = off (left out of a printed config while 0).
+    #[serde(skip_serializing_if = "is_zero_f64")]
+    pub dead_time_compensation_s: f64,
     /// Sliding-mode speed controller.
     pub smc: SmcParams,
     /// Controller-model errors (robustness studies).
@@ -211,11 +372,30 @@ impl Default for ControlConfig {
             flux_estimator: FluxEstimatorKind::Pure,
             delay_one_sample: false,
             flux_cap: false,
+            field_weakening: false,
+            fw_voltage_margin: DEFAULT_FW_VOLTAGE_MARGIN,
+            fw_stator_resistance: false,
+            dead_time_compensation_s: 0.0,
             smc: SmcParams::default(),
             model_scale: ModelScale::default(),
             precision: Precision::F64,
         }
     }
+}
+
+/// Default voltage margin k of `control.fw_voltage_margin` (spec §4.2's k_v).
+pub const DEFAULT_FW_VOLTAGE_MARGIN: f64 = 0.95;
+
+fn is_zero_f64(x: &f64) -> bool {
+    *x == 0.0
+}
+
+fn is_false(b: &bool) -> bool {
+    !*b
+}
+
+fn is_default_margin(k: &f64) -> bool {
+    k.to_bits() == DEFAULT_FW_VOLTAGE_MARGIN.to_bits()
 }
 
 /// Test 1 scenario (spec §8.1).
@@ -300,11 +480,11 @@ impl Default for OutputConfig {
 }
 
 /// Complete Test 1 configuration. Every section is optional in TOML.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields, default)]
 pub struct Test1Config {
-    /// Motor (Table 1, `table1_reproduce`).
-    pub motor: MotorParams,
+    /// Motor (Table 1, `table1_reproduce`, linear; [`MotorConfig`]).
+    pub motor: MotorConfig,
     /// Shaft (J = 0.02 kg·m², f = 0.005 N·m·s/rad).
     pub mechanics: MechParams,
     /// DC link (400 V).
@@ -362,6 +542,35 @@ impl ControlConfig {
         positive("control.model_scale.ld", m.ld)?;
         positive("control.model_scale.lq", m.lq)?;
         positive("control.model_scale.flux_pm", m.flux_pm)?;
+        let k = self.fw_voltage_margin;
+        if !(k.is_finite() && k > 0.0 && k <= 1.0) {
+            return Err(config_err("control.fw_voltage_margin", format!("must be in (0, 1] (got {k})")));
+        }
+        if self.field_weakening && self.flux_cap {
+            return Err(config_err(
+                "control.field_weakening",
+                "replaces control.flux_cap (its flux limit is the same cap); set only one",
+            ));
+        }
+        if self.field_weakening && self.precision == Precision::F32 {
+            return Err(config_err(
+                "control.field_weakening",
+                "runs in the f64 controller only (not with control.precision = \"f32\")",
+            ));
+        }
+        let tc = self.dead_time_compensation_s;
+        if !(tc.is_finite() && tc >= 0.0 && tc < 0.5 * self.control_period_s) {
+            return Err(config_err(
+                "control.dead_time_compensation_s",
+                format!("must be in [0, T_s/2) = [0, {} s) (got {tc})", 0.5 * self.control_period_s),
+            ));
+        }
+        if tc > 0.0 && self.precision == Precision::F32 {
+            return Err(config_err(
+                "control.dead_time_compensation_s",
+                "runs in the f64 controller only (not with control.precision = \"f32\")",
+            ));
+        }
         if self.precision == Precision::F32 && self.controller == ControllerKind::AnnPwm {
             return Err(config_err(
                 "control.precision",
@@ -379,7 +588,31 @@ impl Test1Config {
         self.mechanics.validate()?;
         self.inverter.validate()?;
         self.control.validate()?;
+        if self.motor.model == MagneticModel::FluxMap && self.control.precision == Precision::F32 {
+            return Err(config_err(
+                "motor.model",
+                "flux_map runs with the f64 controller only (control.precision = \"f64\")",
+            ));
+        }
+        if self.motor.model == MagneticModel::FluxMap && self.inverter.dc_link.is_some() {
+            return Err(config_err(
+                "inverter.dc_link",
+                "is not combined with model = \"flux_map\" yet (the DC-link plant is the linear machine's)",
+            ));
+        }
+        if self.motor.model == MagneticModel::FluxMap && self.control.field_weakening {
+            return Err(config_err(
+                "control.field_weakening",
+                "is not combined with model = \"flux_map\" yet (its limits use the linear model's MTPA)",
+            ));
+        }
         self.integrator.validate_fields()?;
+        if self.inverter.dc_link.is_some() && !self.inverter.is_ideal() {
+            return Err(config_err(
+                "inverter.dc_link",
+                "is not combined with the dead time and device drops yet; set those to 0",
+            ));
+        }
         if self.inverter.dead_time_s >= 0.5 * self.control.control_period_s {
             return Err(config_err(
                 "inverter.dead_time_s",
@@ -440,11 +673,22 @@ pub fn load_toml<C: Serialize + DeserializeOwned + Default>(
 /// (`scenario.t_end_s = 0.5`) gets windows inside it. The effective config lists the windows
 /// it used, so running it again gives the same result.
 pub fn load_test1(text: &str, overrides: &[(String, toml::Value)]) -> Result<Test1Config> {
+    load_test1_over(&Test1Config::default(), text, overrides)
+}
+
+/// [`load_test1`] layered over `base` instead of `Test1Config::default()` (the `test1-fw`
+/// scenario's defaults, `crate::field_weakening::test1_fw_defaults`); `base`'s windows are
+/// replaced by the timeline's unless the text or the overrides give them.
+pub fn load_test1_over(
+    base: &Test1Config,
+    text: &str,
+    overrides: &[(String, toml::Value)],
+) -> Result<Test1Config> {
     let user = user_table(text, overrides)?;
     let given =
         |key: &str| user.get("scenario").and_then(toml::Value::as_table).is_some_and(|s| s.contains_key(key));
     let (pre_given, post_given) = (given("window_pre_s"), given("window_post_s"));
-    let mut c: Test1Config = load_user(user)?;
+    let mut c: Test1Config = load_user_over(base, user)?;
     let (pre, post) = c.scenario.default_windows();
     if !pre_given {
         c.scenario.window_pre_s = pre;
@@ -466,8 +710,13 @@ fn user_table(text: &str, overrides: &[(String, toml::Value)]) -> Result<toml::T
 }
 
 /// Layers the user's table over `C::default()` (see [`load_toml`]).
-fn load_user<C: Serialize + DeserializeOwned + Default>(mut user: toml::Table) -> Result<C> {
-    let toml::Value::Table(mut base) = toml::Value::try_from(C::default()).expect("configs serialise") else {
+fn load_user<C: Serialize + DeserializeOwned + Default>(user: toml::Table) -> Result<C> {
+    load_user_over(&C::default(), user)
+}
+
+/// Layers the user's table over `base` (see [`load_toml`]).
+fn load_user_over<C: Serialize + DeserializeOwned>(base: &C, mut user: toml::Table) -> Result<C> {
+    let toml::Value::Table(mut base) = toml::Value::try_from(base).expect("configs serialise") else {
         unreachable!("a config struct serialises to a table")
     };
     if let Some(toml::Value::Table(motor)) = user.get_mut("motor")

@@ -81,7 +81,7 @@ pub fn generate(base: &Test1Config, spec: &DatasetSpec) -> Result<Dataset> {
     let mut cells: Vec<Vec<([f64; 3], [f64; 3])>> = vec![Vec::new(); 36];
     let mut raw = 0;
     for run in &spec.runs {
-        let mut cfg = *base;
+        let mut cfg = base.clone();
         cfg.control.controller = ControllerKind::Dtc;
         cfg.control.speed_source = SpeedSource::Encoder;
         cfg.control.zero_vector = ZeroVectorMode::Classic;

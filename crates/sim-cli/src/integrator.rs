@@ -10,10 +10,14 @@
 //!   small angle φ = p·(θ_m − θ_m,k) travelled since the period start ([`pmsm::small_sin_cos`],
 //!   Taylor polynomials, plain IEEE arithmetic). In Test 2 it is multirate: the wheel, tyre and body
 //!   state moves on its own RK4 step H = `vehicle_periods`·T_s ≤ 1e-4 s with the motors' electrical
-//!   states sub-stepped inside (see `test2::multirate`). `docs/PERFORMANCE.md` holds its accuracy
+//!   states sub-stepped inside (see `test2::multirate`). Its f64 eˣ (the DTNC's logsig) and atan (the
+//!   tyre model's slip angles and Magic Formula) are the project's own kernels
+//!   ([`IntegratorConfig::kernels`], `fastlibm::own`: ≤ 1 ulp of the correctly rounded value, not
+//!   libm's bits). `docs/PERFORMANCE.md` holds its accuracy
 //!   study against `reference`; `tests/integrator.rs` pins it.
 
 use crate::error::{Result, config_err};
+use numerics::Kernels;
 use serde::{Deserialize, Serialize};
 
 /// Which plant integrator a scenario runs (module docs).
@@ -82,6 +86,15 @@ impl IntegratorConfig {
         match self.scheme {
             Scheme::Fast => self.n_sub,
             Scheme::Reference => control_n_sub,
+        }
+    }
+
+    /// The f64 kernels of eˣ and atan in force: the own kernels (≤ 1 ulp, other bits
+    /// than libm) in `fast`, libm's bits in `reference` (`numerics::gateway::own`).
+    pub fn kernels(&self) -> Kernels {
+        match self.scheme {
+            Scheme::Fast => Kernels::Own,
+            Scheme::Reference => Kernels::Libm,
         }
     }
 

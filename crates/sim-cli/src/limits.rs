@@ -119,6 +119,7 @@ impl Estimate {
 pub fn estimate(scenario: &str, text: &str, overrides: &[(String, toml::Value)]) -> Result<Estimate> {
     match scenario {
         "test1" => Ok(Estimate::test1(&crate::config::load_test1(text, overrides)?)),
+        "test1-fw" => Ok(Estimate::test1(&crate::scenario::load_test1_fw(text, overrides)?)),
         "test2" => Ok(Estimate::test2(&crate::test2::load_config(text, overrides)?)),
         "open-loop" => Ok(Estimate::open_loop(&crate::config::load_toml(text, overrides)?)),
         other => Err(EngineError::UnknownScenario { name: other.to_string() }),

@@ -21,10 +21,15 @@ struct Cli {
 /// Options shared by the closed-loop scenarios.
 #[derive(clap::Args)]
 struct Common {
-    /// TOML config file: sections [motor], [mechanics], [inverter] (v_dc_v; Test 1 also dead_time_s,
-    /// switch_v0_v, switch_r_on_ohm, diode_vf_v, all 0 = ideal by default, docs/INVERTER.md), [control],
+    /// TOML config file: sections [motor] (Test 1 also model = "flux_map" with flux_map_csv = PATH,
+    /// docs/SATURATION.md), [mechanics], [inverter] (v_dc_v; Test 1 also dead_time_s,
+    /// switch_v0_v, switch_r_on_ohm, diode_vf_v, all 0 = ideal by default, and [inverter.dc_link],
+    /// docs/INVERTER.md), [control] (Test 1: field_weakening, docs/FIELD_WEAKENING.md;
+    /// dead_time_compensation_s, docs/INVERTER.md),
     /// [scenario], [output], [integrator] (scheme = "fast", the default, or "reference", the v1.1
-    /// scheme with the pinned digests); fields left out keep their defaults (see --print-config).
+    /// scheme with the pinned digests), Test 2 also [speed_observer] (kind = "mechanical", the
+    /// default sensorless speed, or "mras"; bandwidth_rad_s, loop_filter_tau_s, docs/TEST2.md);
+    /// fields left out keep their defaults (see --print-config).
     #[arg(long, value_name = "FILE.toml")]
     config: Option<PathBuf>,
     /// Override one config field, e.g. --set control.torque_band_nm=0.25 (repeatable; applied last).
@@ -86,6 +91,23 @@ enum Cmd {
         #[command(flatten)]
         common: Common,
     },
+    /// Test 1 with field weakening above base speed (docs/FIELD_WEAKENING.md): conventional DTC
+    /// with the encoder, ramp at 1000 rad/s² to 700 rad/s (1.5 × the base speed 466.81 rad/s),
+    /// load 5 → 10 N·m at 1.0 s, 1.3 s; metrics add flux against the voltage limit and the time
+    /// on the torque limit. Writes the Test 1 outputs into --out (default out/test1-fw).
+    Test1Fw {
+        /// Switching controller (overrides control.controller; default dtc).
+        #[arg(long, value_enum)]
+        controller: Option<ControllerArg>,
+        /// Speed and angle source (overrides control.speed_source; default encoder).
+        #[arg(long, value_enum)]
+        speed_source: Option<SpeedSourceArg>,
+        /// Weights document for dtnc/ann_pwm (default: the committed model of control.dtnc_model).
+        #[arg(long, value_name = "FILE.json")]
+        model: Option<PathBuf>,
+        #[command(flatten)]
+        common: Common,
+    },
     /// Test 2 (spec vehicle §6.2/§6.3): four in-wheel motors on two shared inverters (master–slave
     /// DTC), electric differential, right then left turn, 24 s. Writes config.toml, metrics.json,
     /// trace.csv and trace.mcap into --out (default out/test2).
@@ -93,11 +115,16 @@ enum Cmd {
         /// Scenario variant (overrides scenario.variant): paper (from rest, 2 m/s) or hs (20 m/s).
         #[arg(long, value_enum)]
         variant: Option<Test2VariantArg>,
+        /// Processor-in-the-loop: both inverters' pair controllers (f32) run on an emulated
+        /// Cortex-M4F, the motors and the vehicle on the host (image as for `test1 --pil`).
+        #[arg(long, value_enum)]
+        pil: Option<PilArg>,
         #[command(flatten)]
         common: Common,
     },
     /// Robustness suite: Test 1 with the controller's model wrong (R_s, Φ_f, L_q, L_d) and with
-    /// current-sensor noise, for {encoder, mras} × {pure, hybrid}. Writes robustness.json and
+    /// current-sensor noise, the plant on the saturated flux map, and uncompensated inverter dead
+    /// time with device drops, for {encoder, mras} × {pure, hybrid}. Writes robustness.json and
     /// robustness.md into --out (default out/robustness).
     Robustness {
         /// Switching controller of every case.
@@ -190,6 +217,23 @@ enum Cmd {
         out: Option<PathBuf>,
         #[command(flatten)]
         limits: LimitArgs,
+    },
+    /// Reads and checks a flux-map CSV (docs/SATURATION.md) and prints its MTPA curve as CSV
+    /// (current_a,beta_deg,i_d_a,i_q_a,torque_nm,flux_wb) from 0 to --i-max; the grid and the
+    /// reciprocity check go to stderr.
+    FluxMap {
+        /// The flux-map CSV.
+        #[arg(long, value_name = "FILE.csv")]
+        csv: PathBuf,
+        /// Largest current magnitude |i| [A] of the curve.
+        #[arg(long, default_value_t = 94.0)]
+        i_max: f64,
+        /// Points of the curve (≥ 2).
+        #[arg(long, default_value_t = 48)]
+        points: usize,
+        /// Pole pairs p.
+        #[arg(long, default_value_t = 3)]
+        pole_pairs: u32,
     },
 }
 
@@ -297,6 +341,13 @@ fn run_scenario(
     let weights = weights.map(|p| read_text(p, "read weights document")).transpose()?;
     sc.effective_config(&text, &ov)?;
     limits::check(sc.name, &text, &ov, &limits)?;
+    if sc.name == "test1" {
+        // A flux map is read and checked before the run; a reciprocity mismatch is reported.
+        let cfg: Test1Config = config::load_test1(&text, &ov)?;
+        if let Some((_, Some(w))) = cfg.motor.load_flux_map()? {
+            eprintln!("warning: {w}");
+        }
+    }
     let out = common.out.clone().unwrap_or_else(|| Path::new("out").join(sc.name));
     out_dir(&out)?;
     let wall = std::time::Instant::now();
@@ -309,13 +360,11 @@ fn run_scenario(
     Ok(())
 }
 
-fn cmd_test1(
+/// The overrides of the `--controller` and `--speed-source` flags.
+fn loop_flags(
     controller: Option<ControllerArg>,
     speed_source: Option<SpeedSourceArg>,
-    model: Option<PathBuf>,
-    pil: Option<PilArg>,
-    common: Common,
-) -> Result {
+) -> Vec<(String, toml::Value)> {
     let mut extra = Vec::new();
     if let Some(c) = controller {
         extra.push(override_of("control.controller", controller_kind(c)));
@@ -327,6 +376,17 @@ fn cmd_test1(
         };
         extra.push(override_of("control.speed_source", v));
     }
+    extra
+}
+
+fn cmd_test1(
+    controller: Option<ControllerArg>,
+    speed_source: Option<SpeedSourceArg>,
+    model: Option<PathBuf>,
+    pil: Option<PilArg>,
+    common: Common,
+) -> Result {
+    let extra = loop_flags(controller, speed_source);
     if let Some(PilArg::Qemu) = pil {
         return cmd_test1_pil(&common, extra, model.is_some());
     }
@@ -341,14 +401,32 @@ fn cmd_test1_pil(common: &Common, extra: Vec<(String, toml::Value)>, has_model: 
             "the PIL firmware embeds models/dtnc-raw.json",
         ));
     }
+    cmd_pil("test1", common, extra, evtraction::pil::run_test1)
+}
+
+/// A processor-in-the-loop runner ([`evtraction::pil::run_test1`], [`evtraction::pil::run_test2`]).
+type PilRun =
+    fn(
+        &str,
+        &[(String, toml::Value)],
+        &evtraction::pil::PilOptions,
+    ) -> evtraction::error::Result<(evtraction::scenario::RunOutput, evtraction::pil::TargetStats)>;
+
+/// The PIL run of `scenario` with `run` (`test1 --pil`, `test2 --pil`): outputs and counters.
+fn cmd_pil(
+    scenario: &'static str,
+    common: &Common,
+    extra: Vec<(String, toml::Value)>,
+    run: PilRun,
+) -> Result {
     let Source { text, ov, limits } = config_source(common, extra)?;
-    limits::check("test1", &text, &ov, &limits)?;
-    let out = common.out.clone().unwrap_or_else(|| Path::new("out").join("test1-pil"));
+    limits::check(scenario, &text, &ov, &limits)?;
+    let out = common.out.clone().unwrap_or_else(|| Path::new("out").join(format!("{scenario}-pil")));
     out_dir(&out)?;
     let wall = std::time::Instant::now();
-    let (run, stats) = evtraction::pil::run_test1(&text, &ov, &evtraction::pil::PilOptions::default())?;
+    let (run, stats) = run(&text, &ov, &evtraction::pil::PilOptions::default())?;
     let secs = wall.elapsed().as_secs_f64();
-    output::write_run(&out, &run, "evtraction.test1.")?;
+    output::write_run(&out, &run, &format!("evtraction.{scenario}."))?;
     print!("{}", run.summary);
     println!("{stats}");
     println!("  {:.2} s wall; outputs in {}", secs, out.display());
@@ -356,7 +434,7 @@ fn cmd_test1_pil(common: &Common, extra: Vec<(String, toml::Value)>, has_model: 
     Ok(())
 }
 
-fn cmd_test2(variant: Option<Test2VariantArg>, common: Common) -> Result {
+fn cmd_test2(variant: Option<Test2VariantArg>, pil: Option<PilArg>, common: Common) -> Result {
     let extra = variant
         .map(|v| match v {
             Test2VariantArg::Paper => override_of("scenario.variant", "paper"),
@@ -364,6 +442,9 @@ fn cmd_test2(variant: Option<Test2VariantArg>, common: Common) -> Result {
         })
         .into_iter()
         .collect();
+    if let Some(PilArg::Qemu) = pil {
+        return cmd_pil("test2", &common, extra, evtraction::pil::run_test2);
+    }
     run_scenario(scenario::find("test2")?, &common, extra, None)
 }
 
@@ -552,7 +633,13 @@ fn run(cli: Cli) -> Result {
         Cmd::Test1 { controller, speed_source, model, pil, common } => {
             cmd_test1(controller, speed_source, model, pil, common)
         }
-        Cmd::Test2 { variant, common } => cmd_test2(variant, common),
+        Cmd::Test1Fw { controller, speed_source, model, common } => run_scenario(
+            scenario::find("test1-fw")?,
+            &common,
+            loop_flags(controller, speed_source),
+            model.as_deref(),
+        ),
+        Cmd::Test2 { variant, pil, common } => cmd_test2(variant, pil, common),
         Cmd::Robustness { controller, common } => cmd_robustness(controller, common),
         Cmd::CompareDtc { common } => cmd_compare(common),
         Cmd::Sweep { config, threads, out, keep_going, max_cases, limits } => {
@@ -565,7 +652,7 @@ fn run(cli: Cli) -> Result {
             let motor = pmsm::MotorParams::preset(&motor)
                 .ok_or_else(|| evtraction::error::config_err("motor", format!("unknown preset `{motor}`")))?;
             let cfg = open_loop::OpenLoopConfig {
-                motor,
+                motor: config::MotorConfig::linear(motor),
                 speed_mech_rad_s: speed_mech,
                 vd_v: vd,
                 vq_v: vq,
@@ -575,7 +662,47 @@ fn run(cli: Cli) -> Result {
             };
             cmd_open_loop(cfg, out, limits.over(Limits::default()))
         }
+        Cmd::FluxMap { csv, i_max, points, pole_pairs } => cmd_flux_map(&csv, i_max, points, pole_pairs),
     }
+}
+
+fn cmd_flux_map(csv: &Path, i_max: f64, points: usize, pole_pairs: u32) -> Result {
+    let field = |m: String| evtraction::error::config_err("--csv", m);
+    let text = read_text(csv, "read flux map")?;
+    let map =
+        pmsm::fluxmap::FluxMap::from_csv_str(&text).map_err(|e| field(format!("{}: {e}", csv.display())))?;
+    if !(i_max.is_finite() && i_max > 0.0) || points < 2 || pole_pairs == 0 {
+        return Err(evtraction::error::config_err(
+            "--i-max",
+            "needs i_max > 0, points >= 2, pole_pairs >= 1",
+        ));
+    }
+    let (d, q) = (map.i_d_axis(), map.i_q_axis());
+    eprintln!(
+        "{}: {} x {} grid, i_d in [{}, {}] A, i_q in [{}, {}] A; reciprocity {}",
+        csv.display(),
+        d.len(),
+        q.len(),
+        d[0],
+        d[d.len() - 1],
+        q[0],
+        q[q.len() - 1],
+        map.reciprocity()
+    );
+    let mut out = String::from("current_a,beta_deg,i_d_a,i_q_a,torque_nm,flux_wb\n");
+    for p in map.mtpa_curve(pole_pairs as f64, i_max, points) {
+        out.push_str(&format!(
+            "{},{},{},{},{},{}\n",
+            p.current_a,
+            p.beta_rad.to_degrees(),
+            p.i.d,
+            p.i.q,
+            p.torque_nm,
+            p.flux_wb
+        ));
+    }
+    print!("{out}");
+    Ok(())
 }
 
 fn main() -> ExitCode {

@@ -331,6 +331,12 @@ pub struct Test1Metrics {
     /// MRAS observer errors (the observer runs in every mode; it closes the loop only with
     /// `speed_source = "mras"`).
     pub observer: ObserverSummary,
+    /// Field-weakening metrics, with `[control] field_weakening` on only (left out otherwise).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub field_weakening: Option<crate::field_weakening::FwSummary>,
+    /// DC-link metrics, with `[inverter.dc_link]` only (left out otherwise).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub dc_link: Option<crate::dc_link::DcLinkSummary>,
 }
 
 /// Observer errors per window and after start-up (spec §8.2).

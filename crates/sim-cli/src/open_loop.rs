@@ -1,17 +1,18 @@
 //! Open-loop plant validation: fixed mechanical speed, constant dq voltage, from zero current
 //! (spec motor-control §1.1; compare with lab data or `../reference/pmsm_dq_step.csv`).
 
+use crate::config::MotorConfig;
 use crate::config::positive;
 use crate::error::{EngineError, Result, config_err};
-use pmsm::{Dq, Machine, MechParams, MotorParams, rk4_step};
+use pmsm::{Dq, Machine, Magnetics, MechParams, rk4_step};
 use serde::{Deserialize, Serialize};
 
 /// Open-loop run settings.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct OpenLoopConfig {
-    /// Motor.
-    pub motor: MotorParams,
+    /// Motor (its `model = "flux_map"` integrates the flux map's plant).
+    pub motor: MotorConfig,
     /// Fixed mechanical speed Ω [rad/s]. Default 200.
     pub speed_mech_rad_s: f64,
     /// d voltage [V]. Default −20.
@@ -34,7 +35,7 @@ pub struct OpenLoopConfig {
 impl Default for OpenLoopConfig {
     fn default() -> Self {
         Self {
-            motor: MotorParams::default(),
+            motor: MotorConfig::default(),
             speed_mech_rad_s: 200.0,
             vd_v: -20.0,
             vq_v: 80.0,
@@ -114,7 +115,15 @@ impl OpenLoopConfig {
 /// Integrates the flux-state dq model (RK4, step ≤ h) and samples every `dt_s`.
 pub fn run(cfg: &OpenLoopConfig) -> Result<OpenLoopRows> {
     cfg.validate()?;
-    let m = Machine::new(cfg.motor, MechParams::default())?;
+    let m = Machine::new(cfg.motor.params, MechParams::default())?;
+    match cfg.motor.load_flux_map()? {
+        Some((map, _)) => integrate(&m.with_magnetics(&map), cfg),
+        None => integrate(&m, cfg),
+    }
+}
+
+/// [`run`] with the magnetic model of `m`.
+fn integrate<M: Magnetics>(m: &Machine<M>, cfg: &OpenLoopConfig) -> Result<OpenLoopRows> {
     let w_e = cfg.motor.p() * cfg.speed_mech_rad_s;
     let v = Dq::new(cfg.vd_v, cfg.vq_v);
     let n_rows = (cfg.t_end_s / cfg.dt_s + 1e-9) as u64 + 1;
@@ -124,7 +133,7 @@ pub fn run(cfg: &OpenLoopConfig) -> Result<OpenLoopRows> {
     };
     let sub = ((cfg.dt_s / h_max) - 1e-9).ceil().max(1.0) as u64;
     let h = cfg.dt_s / sub as f64;
-    let mut psi = Dq::new(cfg.motor.flux_pm_wb, 0.0);
+    let mut psi = m.flux_dq(Dq::new(0.0, 0.0));
     let mut rows = Vec::with_capacity(n_rows as usize);
     let i_limit = 20.0 * cfg.motor.i_max_a;
     for r in 0..n_rows {

@@ -1,6 +1,8 @@
-//! Processor-in-the-loop: Test 1's f64 plant on the host, the controller on an emulated
-//! Cortex-M4F (`crates/fw` on QEMU `mps2-an386`), one [`dtc::link`] frame exchange per control
-//! period over the board's UART0 (QEMU `-serial stdio`, the child's stdin/stdout).
+//! Processor-in-the-loop: the f64 plant on the host, the controller on an emulated Cortex-M4F
+//! (`crates/fw` on QEMU `mps2-an386`), one [`dtc::link`] frame exchange per control period over
+//! the board's UART0 (QEMU `-serial stdio`, the child's stdin/stdout). Test 1 ([`run_test1`]):
+//! one drive. Test 2 ([`run_test2`]): both inverters' master–slave pair drives on the one target,
+//! two [`PairSample`] → [`PairDecision`] exchanges per control period.
 //!
 //! The emulator runs with `-icount shift=0,sleep=off` (one instruction = 1 ns of virtual time,
 //! no real-time pacing), so the target's SysTick counts instructions: [`TargetStats`] turns its
@@ -12,7 +14,8 @@ use crate::error::{EngineError, Result};
 use crate::precision::{ControlLink, init_of};
 use crate::scenario::{Overrides, RunOutput};
 use crate::test1::Test1Sim;
-use dtc::link::{self, Decision, Ready, Sample, Stats};
+use crate::test2::{PairLink, Test2Config, Test2Sim, pair_init};
+use dtc::link::{self, Decision, PairDecision, PairSample, Ready, Sample, Stats};
 use std::collections::VecDeque;
 use std::io::{Read, Write};
 use std::path::PathBuf;
@@ -101,6 +104,37 @@ pub struct QemuLink {
 impl QemuLink {
     /// Starts the emulator on the image, sends the config's `Init` and waits for `Ready`.
     pub fn start(cfg: &Test1Config, opts: &PilOptions) -> Result<Self> {
+        let mut link = Self::spawn(opts)?;
+        link.handshake(&init_of(cfg).encode(), opts.boot_timeout)?;
+        Ok(link)
+    }
+
+    /// Starts the emulator on the image and builds both pair drives of a Test 2 config on it
+    /// (one [`link::PairInit`] and its `Ready` per inverter).
+    pub fn start_pair(cfg: &Test2Config, opts: &PilOptions) -> Result<Self> {
+        let mut link = Self::spawn(opts)?;
+        for side in 0..2 {
+            link.handshake(&pair_init(cfg, side).encode(), opts.boot_timeout)?;
+        }
+        Ok(link)
+    }
+
+    /// Sends an init frame and waits for the target's `Ready` of the host's protocol version.
+    fn handshake(&mut self, frame: &[u8], timeout: Duration) -> Result<()> {
+        self.send("booting the image", frame)?;
+        let (kind, p) = self.frame("booting the image", timeout)?;
+        match (kind, Ready::decode(&p)) {
+            (link::KIND_READY, Some(r)) if r.version == link::VERSION => Ok(()),
+            (link::KIND_READY, Some(r)) => Err(pil_err(
+                "booting the image",
+                format!("protocol version {} (host speaks {})", r.version, link::VERSION),
+            )),
+            _ => Err(pil_err("booting the image", format!("unexpected frame kind {kind} instead of Ready"))),
+        }
+    }
+
+    /// Starts the emulator on the image (no frame sent yet).
+    fn spawn(opts: &PilOptions) -> Result<Self> {
         if !opts.image.is_file() {
             return Err(pil_err(
                 "starting the target",
@@ -138,17 +172,7 @@ impl QemuLink {
                 }
             }
         });
-        let mut link = Self { child, stdin, rx, buf: VecDeque::new(), read_timeout: opts.read_timeout };
-        link.send("booting the image", &init_of(cfg).encode())?;
-        let (kind, p) = link.frame("booting the image", opts.boot_timeout)?;
-        match (kind, Ready::decode(&p)) {
-            (link::KIND_READY, Some(r)) if r.version == link::VERSION => Ok(link),
-            (link::KIND_READY, Some(r)) => Err(pil_err(
-                "booting the image",
-                format!("protocol version {} (host speaks {})", r.version, link::VERSION),
-            )),
-            _ => Err(pil_err("booting the image", format!("unexpected frame kind {kind} instead of Ready"))),
-        }
+        Ok(Self { child, stdin, rx, buf: VecDeque::new(), read_timeout: opts.read_timeout })
     }
 
     fn send(&mut self, stage: &'static str, b: &[u8]) -> Result<()> {
@@ -216,6 +240,27 @@ impl QemuLink {
     }
 }
 
+impl QemuLink {
+    /// One control step of both pair drives on the target: sends both samples, then waits for
+    /// both decisions (in inverter order).
+    pub fn step_pair(&mut self, s: &[PairSample; 2]) -> Result<[PairDecision; 2]> {
+        const STAGE: &str = "waiting for a pair decision";
+        let mut bytes = [0u8; 2 * (2 + PairSample::LEN)];
+        let (a, b) = bytes.split_at_mut(2 + PairSample::LEN);
+        a.copy_from_slice(&s[0].encode());
+        b.copy_from_slice(&s[1].encode());
+        self.send(STAGE, &bytes)?;
+        let mut out = [PairDecision::default(); 2];
+        for (side, d) in out.iter_mut().enumerate() {
+            let (kind, p) = self.frame(STAGE, self.read_timeout)?;
+            *d = PairDecision::decode(&p)
+                .filter(|d| kind == link::KIND_PAIR_DECISION && usize::from(d.side) == side)
+                .ok_or_else(|| pil_err(STAGE, format!("unexpected frame kind {kind} for inverter {side}")))?;
+        }
+        Ok(out)
+    }
+}
+
 impl Drop for QemuLink {
     fn drop(&mut self) {
         let _ = self.child.kill();
@@ -225,13 +270,15 @@ impl Drop for QemuLink {
 
 /// Refuses configs the firmware's fixed controller would not match: it is built for the
 /// defaults of `[motor]`, `[control]` (any `controller` of `dtc`/`dtnc`, any `speed_source`) and
-/// `[observer]`, θ_m0 = 0, V_dc = 400 V, and no DTNC weights file.
+/// `[observer]`, θ_m0 = 0, V_dc = 400 V, and no DTNC weights file. The plant's integration
+/// (`control.n_sub`, `[integrator]`) is free, as in Test 2's [`check_target_config2`].
 fn check_target_config(c: &Test1Config) -> Result<()> {
     let d = Test1Config::default();
     let mut ctl = c.control;
     ctl.controller = d.control.controller;
     ctl.speed_source = d.control.speed_source;
     ctl.precision = d.control.precision;
+    ctl.n_sub = d.control.n_sub; // the plant's sub-steps, not the controller's
     let same = [
         ("motor", c.motor == d.motor),
         ("control", ctl == d.control),
@@ -282,5 +329,94 @@ impl ControlLink for Shared {
     }
     fn name(&self) -> &'static str {
         "qemu"
+    }
+}
+
+/// Refuses Test 2 configs the firmware's fixed pair drives would not match: the Test 2 defaults
+/// of `[motor]`, `[control]` (any `speed_source` and `smc`, which the init frame carries),
+/// `[observer]`, `[inverter]` and the master-selection fields of `[scenario]`. The vehicle, the
+/// variant, the timeline, the windows, the initial master, the flying start and the plant's
+/// integration (`control.n_sub`, `[integrator]`) are free.
+fn check_target_config2(c: &Test2Config) -> Result<()> {
+    let d = Test2Config::default();
+    let mut ctl = c.control;
+    ctl.speed_source = d.control.speed_source;
+    ctl.precision = d.control.precision;
+    ctl.smc = d.control.smc;
+    ctl.n_sub = d.control.n_sub; // the plant's sub-steps, not the controller's
+    let (s, ds) = (&c.scenario, &d.scenario);
+    let same = [
+        ("motor", c.motor == d.motor),
+        ("control", ctl == d.control),
+        ("observer", c.observer == d.observer),
+        ("inverter", c.inverter == d.inverter),
+        ("scenario.master_selection", s.master_selection == ds.master_selection),
+        ("scenario.master_hysteresis_deg", s.master_hysteresis_deg == ds.master_hysteresis_deg),
+        ("scenario.master_filter_tau_s", s.master_filter_tau_s == ds.master_filter_tau_s),
+        ("scenario.master_dwell_s", s.master_dwell_s == ds.master_dwell_s),
+        (
+            "scenario.master_speed_hysteresis_rad_s",
+            s.master_speed_hysteresis_rad_s == ds.master_speed_hysteresis_rad_s,
+        ),
+        (
+            "scenario.master_torque_hysteresis_nm",
+            s.master_torque_hysteresis_nm == ds.master_torque_hysteresis_nm,
+        ),
+    ];
+    if let Some((field, _)) = same.iter().find(|(_, ok)| !ok) {
+        return Err(crate::error::config_err(
+            field,
+            "the PIL firmware runs Test 2's default pair drives (any speed source, SMC tuning, variant and vehicle)",
+        ));
+    }
+    Ok(())
+}
+
+/// Runs Test 2 with both inverters' pair drives on the target: the config text and overrides as
+/// for [`crate::scenario::run`]; `control.precision` is taken as f32. Returns the run (digest
+/// comparable with the host f32 run) and the target's counters (per pair step).
+pub fn run_test2(text: &str, ov: &Overrides, opts: &PilOptions) -> Result<(RunOutput, TargetStats)> {
+    let mut cfg = crate::test2::load_config(text, ov)?;
+    cfg.control.precision = Precision::F32;
+    cfg.validate()?;
+    check_target_config2(&cfg)?;
+    let config = crate::config::to_toml(&cfg);
+    let qemu = Arc::new(Mutex::new(QemuLink::start_pair(&cfg, opts)?));
+    let mut sim = Test2Sim::with_link(cfg, Some(Box::new(Shared(qemu.clone()))))?;
+    crate::stepper::Stepper::run_to_end(&mut sim)?;
+    let (m, trace) = sim.finish();
+    let stats = lock(&qemu).stats()?;
+    let digest = m.trace_sha256.clone();
+    Ok((RunOutput::new("test2", &m, trace, digest, config), stats))
+}
+
+impl PairLink for Shared {
+    fn step(&mut self, s: &[PairSample; 2]) -> Result<[dtc::pair::PairOutput<f64>; 2]> {
+        Ok(lock(&self.0).step_pair(s)?.map(|d| d.output()))
+    }
+    fn name(&self) -> &'static str {
+        "qemu"
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Both tests' target checks compare the controller's fields only: the plant's sub-steps
+    /// (`control.n_sub`, `[integrator]`) are free, a controller field is named.
+    #[test]
+    fn target_checks_leave_the_plant_integration_free() {
+        let mut c1 = Test1Config::default();
+        let mut c2 = Test2Config::default();
+        (c1.control.n_sub, c2.control.n_sub) = (8, 8);
+        c1.integrator.n_sub = 2;
+        c2.integrator.n_sub = 3;
+        c1.integrator.scheme = crate::integrator::Scheme::Reference;
+        assert!(check_target_config(&c1).is_ok());
+        assert!(check_target_config2(&c2).is_ok());
+        (c1.control.flux_band_wb, c2.control.flux_band_wb) = (0.003, 0.003);
+        assert_eq!(check_target_config(&c1).unwrap_err().field(), Some("control"));
+        assert_eq!(check_target_config2(&c2).unwrap_err().field(), Some("control"));
     }
 }

@@ -17,6 +17,17 @@ use pmsm::Real;
 pub trait ControlLink: Send + Sync {
     /// One control step.
     fn step(&mut self, s: &Sample) -> Result<Decision>;
+    /// Replaces the last decision by `s`, the state applied over [k, k+1] in its place (external
+    /// control, [`DriveUnit::override_switch`]). A controller that cannot take it (a target,
+    /// whose link protocol carries no override) refuses with a typed error naming
+    /// `control.precision`, as Test 2's [`crate::test2::PairLink`] does.
+    fn override_switch(&mut self, s: pmsm::SwitchState) -> Result<()> {
+        let _ = s;
+        Err(crate::error::config_err(
+            "control.precision",
+            format!("the `{}` controller takes no external actions", self.name()),
+        ))
+    }
     /// Short name for reports (`"host-f32"`, `"qemu"`).
     fn name(&self) -> &'static str;
     /// An exact copy of the controller state (for snapshots, [`crate::external`]); `None` if
@@ -107,6 +118,10 @@ impl HostF32 {
 impl ControlLink for HostF32 {
     fn step(&mut self, s: &Sample) -> Result<Decision> {
         Ok(self.unit.step(s))
+    }
+    fn override_switch(&mut self, s: pmsm::SwitchState) -> Result<()> {
+        self.unit.override_switch(s);
+        Ok(())
     }
     fn name(&self) -> &'static str {
         "host-f32"

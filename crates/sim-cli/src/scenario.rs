@@ -42,7 +42,7 @@ impl Scenario {
         if weights_json.is_some() && !self.takes_weights {
             return Err(config_err(
                 "dtnc_weights",
-                format!("only test1 takes DTNC weights, not `{}`", self.name),
+                format!("only test1 and test1-fw take DTNC weights, not `{}`", self.name),
             ));
         }
         (self.run)(toml_text, overrides, weights_json)
@@ -58,6 +58,14 @@ pub const REGISTRY: &[Scenario] = &[
         takes_weights: true,
         config: test1_config,
         run: test1_run,
+    },
+    Scenario {
+        name: "test1-fw",
+        summary: "Test 1 with field weakening: ramp to 700 rad/s = 1.5 × base speed under 5 → 10 N·m (docs/FIELD_WEAKENING.md)",
+        schema_prefix: "evtraction.test1.",
+        takes_weights: true,
+        config: test1_fw_config,
+        run: test1_fw_run,
     },
     Scenario {
         name: "test2",
@@ -180,9 +188,31 @@ fn test1_config(text: &str, ov: &Overrides) -> Result<String> {
 fn test1_run(text: &str, ov: &Overrides, weights: Option<&str>) -> Result<RunOutput> {
     let c: Test1Config = config::load_test1(text, ov)?;
     let net = weights.map(crate::models::parse).transpose()?;
+    let config = config::to_toml(&c);
     let (m, trace) = test1::run_with_network(c, net)?;
     let digest = m.trace_sha256.clone();
-    Ok(RunOutput::new("test1", &m, trace, digest, config::to_toml(&c)))
+    Ok(RunOutput::new("test1", &m, trace, digest, config))
+}
+
+fn test1_fw_config(text: &str, ov: &Overrides) -> Result<String> {
+    let c = load_test1_fw(text, ov)?;
+    c.validate()?;
+    Ok(config::to_toml(&c))
+}
+
+/// A `test1-fw` config: the text and overrides over [`crate::field_weakening::test1_fw_defaults`].
+pub fn load_test1_fw(text: &str, ov: &Overrides) -> Result<Test1Config> {
+    config::load_test1_over(&crate::field_weakening::test1_fw_defaults(), text, ov)
+}
+
+fn test1_fw_run(text: &str, ov: &Overrides, weights: Option<&str>) -> Result<RunOutput> {
+    let c = load_test1_fw(text, ov)?;
+    let net = weights.map(crate::models::parse).transpose()?;
+    let config = config::to_toml(&c);
+    let (mut m, trace) = test1::run_with_network(c, net)?;
+    m.scenario = "test1-fw";
+    let digest = m.trace_sha256.clone();
+    Ok(RunOutput::new("test1-fw", &m, trace, digest, config))
 }
 
 fn test2_config(text: &str, ov: &Overrides) -> Result<String> {
@@ -199,14 +229,38 @@ fn test2_run(text: &str, ov: &Overrides, _: Option<&str>) -> Result<RunOutput> {
     Ok(RunOutput::new("test2", &m, trace, digest, config))
 }
 
+/// Reads an open-loop config. The run has no controller, so a `[control]` table or a `control.*`
+/// override (`control.precision = "f32"` included) is refused, naming the key, rather than reported
+/// as an unknown section.
+fn open_loop_load(text: &str, ov: &Overrides) -> Result<open_loop::OpenLoopConfig> {
+    let in_overrides =
+        ov.iter().map(|(k, _)| k.as_str()).find(|k| *k == "control" || k.starts_with("control."));
+    let in_text = || {
+        let t: toml::Table = text.parse().ok()?;
+        let c = t.get("control")?;
+        Some(match c.as_table().and_then(|c| c.keys().next()) {
+            Some(k) => format!("control.{k}"),
+            None => "control".to_string(),
+        })
+    };
+    if let Some(key) = in_overrides.map(str::to_string).or_else(in_text) {
+        return Err(config_err(
+            &key,
+            "the open-loop run has no controller (a constant dq voltage drives the plant): \
+             no control setting applies, control.precision included",
+        ));
+    }
+    config::load_toml(text, ov)
+}
+
 fn open_loop_config(text: &str, ov: &Overrides) -> Result<String> {
-    let c: open_loop::OpenLoopConfig = config::load_toml(text, ov)?;
+    let c = open_loop_load(text, ov)?;
     c.validate()?;
     Ok(config::to_toml(&c))
 }
 
 fn open_loop_run(text: &str, ov: &Overrides, _: Option<&str>) -> Result<RunOutput> {
-    let c: open_loop::OpenLoopConfig = config::load_toml(text, ov)?;
+    let c = open_loop_load(text, ov)?;
     let rows = open_loop::run(&c)?;
     let mut trace = Trace::new(open_loop::SIGNALS.to_vec(), 1);
     for r in &rows {

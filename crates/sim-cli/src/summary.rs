@@ -41,6 +41,42 @@ impl fmt::Display for Test1Metrics {
                 w.phase_current_rms_a
             )?;
         }
+        if let Some(fw) = &self.field_weakening {
+            let opt =
+                |v: Option<f64>, prec: usize| v.map_or_else(|| "-".to_string(), |x| format!("{x:.prec$}"));
+            writeln!(
+                f,
+                "  field weakening  k {:.3}  base speed {:.2} rad/s  max speed {} rad/s  reached {:.2} rad/s",
+                fw.voltage_margin,
+                fw.base_speed_mech_rad_s,
+                opt(fw.max_speed_mech_rad_s, 2),
+                fw.speed_max_rad_s
+            )?;
+            for (n, w) in [("pre ", &fw.pre), ("post", &fw.post)] {
+                writeln!(
+                    f,
+                    "  {n} ψ_max {} Wb  |ψ|/ψ_max {} (ψ*/ψ_max {})  weakened {:.0} %  T_lim {:.2} N·m  limited {:.0} %  |i| {:.1} A",
+                    opt(w.flux_limit_mean_wb, 5),
+                    opt(w.flux_to_limit_mean, 4),
+                    opt(w.flux_ref_to_limit_mean, 4),
+                    100.0 * w.flux_weakened_fraction,
+                    w.torque_limit_mean_nm,
+                    100.0 * w.torque_limited_fraction,
+                    w.current_mean_a
+                )?;
+            }
+            let l = &fw.torque_limited;
+            writeln!(
+                f,
+                "  on the torque limit {:.4} s (current {:.4} s, MTPV {:.4} s): T_lim {} N·m  T_e {} N·m  |i| {} A",
+                l.time_s,
+                l.current_bound_s,
+                l.mtpv_bound_s,
+                opt(l.torque_limit_mean_nm, 3),
+                opt(l.torque_mean_nm, 3),
+                opt(l.current_mean_a, 2)
+            )?;
+        }
         Ok(())
     }
 }

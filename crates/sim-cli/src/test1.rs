@@ -14,8 +14,10 @@ use crate::trace::{Signal, Trace, TraceRow};
 use dtc::dtnc::{NeuralSelector, Selector};
 use dtc::{DriveController, DriveInputs, DriveOutput, DriveSettings, HysteresisTable};
 use observer::Mras;
+use pmsm::fluxmap::FluxMap;
 use pmsm::nonideal::{NonIdealInverter, PlantEnergy, Schedule};
-use pmsm::{AlphaBeta, Machine, MachineState, PwmDuties, SwitchState, rk4_step};
+use pmsm::{AlphaBeta, Dq, Machine, MachineState, Magnetics, PwmDuties, SwitchState, rk4_step};
+use std::sync::Arc;
 
 crate::trace_row! {
     /// One Test 1 trace row (sampled at control instants, before the step's integration).
@@ -80,6 +82,9 @@ pub struct Test1Sim {
     s_prev: SwitchState,
     s_pending: SwitchState,
     v_prev: AlphaBeta<f64>,
+    /// The controller's reconstruction of v(k−1) [V]: `v_prev` plus the dead-time compensation
+    /// (`control.dead_time_compensation_s`; equal to `v_prev` while it is 0).
+    v_prev_ctrl: AlphaBeta<f64>,
     speed_override: Option<f64>,
     load_override: Option<f64>,
     trace: Trace,
@@ -99,6 +104,14 @@ pub struct Test1Sim {
     nonideal_energy: PlantEnergy,
     gate_end: SwitchState,
     dead_carry: [f64; 3],
+    /// The plant's flux map (`[motor] model = "flux_map"`), `None` for constant inductances.
+    flux_map: Option<Arc<FluxMap>>,
+    /// A warning from loading the flux map (reciprocity), if any.
+    flux_map_warning: Option<String>,
+    /// Field-weakening metrics (`[control] field_weakening`), `None` with it off.
+    fw: Option<crate::field_weakening::FwTracker>,
+    /// The DC link of `[inverter.dc_link]` (joint state, metrics), `None` for the stiff V_dc.
+    dc: Option<crate::dc_link::DcLinkRun>,
 }
 
 /// What the first half of a control step ([`Test1Sim::control`]) hands to the second.
@@ -151,14 +164,31 @@ impl Test1Sim {
         link: Option<Box<dyn ControlLink>>,
     ) -> Result<Self> {
         cfg.validate()?;
-        let machine = Machine::new(cfg.motor, cfg.mechanics)?;
+        let machine = Machine::new(cfg.motor.params, cfg.mechanics)?;
+        let (flux_map, flux_map_warning) = match cfg.motor.load_flux_map()? {
+            Some((m, w)) => (Some(Arc::new(m)), w),
+            None => (None, None),
+        };
         let c = &cfg.control;
         let ms = c.model_scale;
         let model_params = cfg.motor.scaled(ms.rs, ms.ld, ms.lq, ms.flux_pm);
         let theta_e0 = cfg.motor.p() * cfg.scenario.theta_mech0_rad;
+        // With a flux map the controller's ψ*(T*) is the map's MTPA up to its I_max.
+        let flux_ref_table = match &flux_map {
+            Some(map) if cfg.motor.flux_map_mtpa => {
+                Some(mtpa_table(map, cfg.motor.p(), model_params.i_max_a)?)
+            }
+            _ => None,
+        };
         let settings = DriveSettings {
             flux_cap_v_dc: c.flux_cap.then_some(cfg.inverter.v_dc_v),
+            field_weakening: c.field_weakening.then_some(dtc::FieldWeakeningSettings {
+                voltage_margin: c.fw_voltage_margin,
+                v_dc: cfg.inverter.v_dc_v,
+                stator_resistance: c.fw_stator_resistance,
+            }),
             theta_elec0: pmsm::math::wrap_2pi(theta_e0),
+            flux_ref_table,
             ..DriveSettings::from_motor(
                 &model_params,
                 c.control_period_s,
@@ -179,15 +209,27 @@ impl Test1Sim {
                 Selector::Neural(NeuralSelector::new(net))
             }
         };
+        let mut selector = selector;
+        selector.set_kernels(cfg.integrator.kernels());
         let ts = c.control_period_s;
         let h = ts / cfg.integrator.substeps(c.n_sub) as f64;
         let s = &cfg.scenario;
         let ramp_end = ramp_end_time(&s.profile, s.speed_ref_rad_s);
         let mras = Mras::new(cfg.observer.params(&model_params, ts, pmsm::math::wrap_2pi(theta_e0)))?;
+        let ctrl = DriveController::new(&settings, selector);
+        let fw = ctrl
+            .field_weakening()
+            .map(|f| crate::field_weakening::FwTracker::new(f, cfg.inverter.v_dc_v, &model_params, ts));
+        let x0 = match &flux_map {
+            Some(map) => machine.with_magnetics(&**map).initial_state(0.0, s.theta_mech0_rad),
+            None => machine.initial_state(0.0, s.theta_mech0_rad),
+        };
         Ok(Self {
-            x: machine.initial_state(0.0, s.theta_mech0_rad),
+            x: x0,
+            dc: cfg.inverter.dc_link.map(|p| crate::dc_link::DcLinkRun::new(p, x0)),
             machine,
-            ctrl: DriveController::new(&settings, selector),
+            ctrl,
+            fw,
             last_out: DriveOutput::default(),
             mras,
             noise: Gaussian::new(cfg.sensors.seed),
@@ -199,6 +241,7 @@ impl Test1Sim {
             s_prev: SwitchState::V0,
             s_pending: SwitchState::V0,
             v_prev: AlphaBeta::ZERO,
+            v_prev_ctrl: AlphaBeta::ZERO,
             speed_override: None,
             load_override: None,
             trace: Trace::new(SIGNALS.to_vec(), cfg.output.decimation),
@@ -218,6 +261,8 @@ impl Test1Sim {
             nonideal_energy: PlantEnergy::default(),
             gate_end: SwitchState::V0,
             dead_carry: [0.0; 3],
+            flux_map,
+            flux_map_warning,
             cfg,
         })
     }
@@ -242,9 +287,37 @@ impl Test1Sim {
     pub fn plant_state(&self) -> &MachineState {
         &self.x
     }
-    /// The machine model.
+    /// The machine (R_s, p, shaft; its inductances are the plant's only without a flux map, see
+    /// [`Self::flux_map`] and [`Self::current_dq`]).
     pub fn machine(&self) -> &Machine {
         &self.machine
+    }
+    /// The plant's flux map (`[motor] model = "flux_map"`), if any.
+    pub fn flux_map(&self) -> Option<&FluxMap> {
+        self.flux_map.as_deref()
+    }
+    /// The controller's tabulated ψ*(T*) (the flux map's MTPA), if in use (f64 controller).
+    pub fn flux_ref_table(&self) -> Option<&dtc::FluxRefTable<f64>> {
+        self.ctrl.flux_ref_table()
+    }
+    /// The warning from loading the flux map (a reciprocity mismatch), if any.
+    pub fn flux_map_warning(&self) -> Option<&str> {
+        self.flux_map_warning.as_deref()
+    }
+    /// The plant's current i(ψ) [A] at the flux `psi` [Wb] (the flux map's inverse with one).
+    pub fn current_dq(&self, psi: Dq<f64>) -> Dq<f64> {
+        match &self.flux_map {
+            Some(map) => map.current(psi),
+            None => self.machine.current_dq(psi),
+        }
+    }
+    /// The plant's current and torque T_e [N·m] at the flux `psi` [Wb].
+    fn current_and_torque(&self, psi: Dq<f64>) -> (Dq<f64>, f64) {
+        let i = self.current_dq(psi);
+        match &self.flux_map {
+            Some(_) => (i, 1.5 * self.machine.motor.p() * (psi.d * i.q - psi.q * i.d)),
+            None => (i, self.machine.torque(psi)),
+        }
     }
     /// Overrides the speed target Ω* [rad/s] from now on (None: back to the scenario profile).
     pub fn set_speed_ref(&mut self, w: Option<f64>) {
@@ -301,6 +374,14 @@ impl Test1Sim {
         self.trace = Trace::disabled(SIGNALS.to_vec());
     }
 
+    /// Runs the built-in switching selector (`true`, the default) or skips it (`false`: for
+    /// external control that replaces every switching decision; the MRAS, flux estimator, speed
+    /// loop and MTPA still run, and the reported built-in decision is the last applied state).
+    /// Has no effect on an f32 controller link (`[precision]`), whose step is one unit.
+    pub fn set_builtin_selector(&mut self, on: bool) {
+        self.ctrl.set_selector_enabled(on);
+    }
+
     /// Advances one control period.
     pub fn step(&mut self) -> Result<()> {
         let p = self.control()?;
@@ -312,7 +393,10 @@ impl Test1Sim {
     pub(crate) fn control(&mut self) -> Result<Pending> {
         let k = self.k;
         let t = k as f64 * self.ts;
-        let (o, sc) = self.machine.outputs_and_angle(&self.x);
+        let (o, sc) = match &self.flux_map {
+            Some(map) => self.machine.with_magnetics(&**map).outputs_and_angle(&self.x),
+            None => self.machine.outputs_and_angle(&self.x),
+        };
         let (speed_ref, accel_ref) = self.speed_ref_at(t);
         // 1. Sample i(k), with the optional seeded sensor noise on phases a and b (i_c = −i_a − i_b).
         let sigma = self.cfg.sensors.current_noise_std_a;
@@ -324,18 +408,22 @@ impl Test1Sim {
         } else {
             o.i_ab
         };
+        let v_dc_meas = self.v_dc_now();
+        if self.dc.is_some() {
+            self.ctrl.set_dc_link_voltage(v_dc_meas);
+        }
         let (est_speed, est_theta, out) = match self.link.as_mut() {
             None => {
                 // 3. MRAS update with v(k−1) (order with the estimator is immaterial: neither uses
                 // the other).
-                let est = self.mras.update(i_meas, self.v_prev);
+                let est = self.mras.update(i_meas, self.v_prev_ctrl);
                 let (theta, speed) = match self.cfg.control.speed_source {
                     SpeedSource::Encoder => (o.theta_elec, o.speed_mech),
                     SpeedSource::Mras => (est.theta_elec, est.speed_mech),
                 };
                 let inp = DriveInputs {
                     i_ab: i_meas,
-                    v_prev: self.v_prev,
+                    v_prev: self.v_prev_ctrl,
                     theta_elec: theta,
                     speed_mech: speed,
                     speed_ref,
@@ -345,7 +433,7 @@ impl Test1Sim {
                 (est.speed_mech, est.theta_elec, self.ctrl.update(&inp))
             }
             Some(link) => {
-                let v_dc = self.cfg.inverter.v_dc_v;
+                let v_dc = v_dc_meas;
                 let enc = (o.theta_elec, o.speed_mech);
                 let s = crate::precision::sample(i_meas, v_dc, (speed_ref, accel_ref), enc, self.s_prev);
                 let d = link.step(&s)?;
@@ -363,6 +451,9 @@ impl Test1Sim {
         if t >= 0.05 {
             self.obs_max_after_50ms = self.obs_max_after_50ms.max(e_speed.abs());
         }
+        if let (Some(tr), Some(d)) = (self.fw.as_mut(), out.fw.as_ref()) {
+            tr.push(d, out.flux_ref, &o, self.pre.contains(t), self.post.contains(t));
+        }
         self.last_out = out;
         Ok(Pending { k, t, o, speed_ref, out, est_speed, est_theta, i_meas, sc })
     }
@@ -370,17 +461,32 @@ impl Test1Sim {
     /// Second half of a control step: applies the controller's decision, or `action` in its
     /// place ([`crate::external`]), records the trace row and integrates the plant over [k, k+1].
     pub(crate) fn actuate(&mut self, p: Pending, action: Option<crate::external::Action>) -> Result<()> {
-        let Pending { k, t, o, speed_ref, out, est_speed, est_theta, sc, .. } = p;
+        let Pending { k, t, o, speed_ref, out, est_speed, est_theta, sc, i_meas } = p;
         let chosen = crate::external::chosen_switch(action, out.switch);
+        // The controller's memory of S(k) follows what is applied in place of its decision: the
+        // f32 controller's own (host f32), or the f64 one's; duty cycles need the f64 controller
+        // (the f32 one rebuilds v(k) from a switch state).
+        match (action, self.link.as_mut()) {
+            (None, _) => {}
+            (Some(_), None) => self.ctrl.set_last_choice(chosen),
+            (Some(crate::external::Action::Switch(s)), Some(link)) => link.override_switch(s)?,
+            (Some(crate::external::Action::Duties(_)), Some(link)) => {
+                return Err(crate::error::config_err(
+                    "control.precision",
+                    format!(
+                        "the `{}` controller takes switch-state actions only, not duty cycles",
+                        link.name()
+                    ),
+                ));
+            }
+        }
         let s_now = if self.cfg.control.delay_one_sample {
             core::mem::replace(&mut self.s_pending, chosen)
         } else {
             chosen
         };
-        if action.is_some() {
-            self.ctrl.set_last_choice(chosen);
-        }
-        let v_dc = self.cfg.inverter.v_dc_v;
+        // The measured DC-link voltage at t_k (the stiff V_dc without `[inverter.dc_link]`).
+        let v_dc = self.v_dc_now();
         let duties = match self.cfg.control.controller {
             ControllerKind::AnnPwm => self.ctrl.selector().duties().map(PwmDuties),
             _ => None,
@@ -440,9 +546,53 @@ impl Test1Sim {
                 w.leg_changes += changes;
             }
         }
+        // The controller's v(k) for the next update: the commanded voltage, plus the expected
+        // dead-time error with the compensation on.
+        let t_c = self.cfg.control.dead_time_compensation_s;
+        let v_ctrl = if t_c > 0.0 {
+            let dv = dead_time_error(t_c, self.ts, v_dc, self.s_prev, s_now, duties, i_meas.to_abc());
+            AlphaBeta { alpha: v.alpha + dv.alpha, beta: v.beta + dv.beta }
+        } else {
+            v
+        };
         // Plant: N_sub RK4 sub-steps with the voltage held (ZOH), load sampled per sub-step.
+        let plan = Period { k, s_now, v, duties, sc, load, v_dc };
+        match self.flux_map.clone() {
+            Some(map) => {
+                let m = self.machine.with_magnetics(&*map);
+                self.integrate(&m, plan)
+            }
+            None => {
+                let m = self.machine;
+                self.integrate(&m, plan)
+            }
+        }
+        self.v_prev_ctrl = v_ctrl;
+        self.end_step(s_now, v)
+    }
+
+    /// The plant over [k, k+1] with the magnetic model of `m` (the machine's own or its flux map).
+    fn integrate<M: Magnetics>(&mut self, m: &Machine<M>, p: Period) {
+        let Period { k, s_now, v, duties, sc, load, v_dc } = p;
         let n_sub = self.cfg.integrator.substeps(self.cfg.control.n_sub) as u64;
-        let m = self.machine;
+        if let Some(mut dc) = self.dc {
+            // DC link: machine and capacitor as one RK4 state, every stage with its own sin/cos
+            // (either scheme); the trace keeps the voltage S·v_dc(t_k) the controller knows.
+            // (Configuration refuses a DC link together with a flux map, so `m` is linear here.)
+            let m = self.machine;
+            for j in 0..n_sub {
+                let tau0 = j as f64 * self.h;
+                let st = crate::dc_link::substep(
+                    &m, &dc.params, &dc.state, s_now, duties, tau0, self.h, self.ts, load,
+                );
+                dc.state = st;
+                self.x = st.x;
+                self.dc = Some(dc);
+                self.on_substep((k * n_sub + j + 1) as f64 * self.h);
+                dc = self.dc.expect("dc link");
+            }
+            return;
+        }
         if let Some(inv) = self.nonideal {
             // Dead time / drops: sub-steps cut at the commanded edges and dead-interval ends, every
             // RK4 stage with its own sin/cos (either scheme), the trace keeps the commanded voltage.
@@ -452,14 +602,14 @@ impl Test1Sim {
             };
             let mut e = PlantEnergy { x: self.x, ..self.nonideal_energy };
             for j in 0..n_sub {
-                e = pmsm::nonideal::substep(&m, &inv, &e, &plan, j as f64 * self.h, self.h, load);
+                e = pmsm::nonideal::substep(m, &inv, &e, &plan, j as f64 * self.h, self.h, load);
                 self.x = e.x;
                 self.on_substep((k * n_sub + j + 1) as f64 * self.h);
             }
             self.nonideal_energy = e;
             self.gate_end = plan.end_levels();
             self.dead_carry = plan.carry_out();
-            return self.end_step(s_now, v);
+            return;
         }
         if duties.is_none() && self.cfg.integrator.scheme == Scheme::Fast {
             // `fast`: the sample's sin/cos of θ_e,k, every stage rotated by angle addition.
@@ -471,7 +621,7 @@ impl Test1Sim {
                 self.x = MachineState { theta_mech: theta0 + local.theta_mech, ..local };
                 self.on_substep((k * n_sub + j + 1) as f64 * self.h);
             }
-            return self.end_step(s_now, v);
+            return;
         }
         for j in 0..n_sub {
             let n = k * n_sub + j;
@@ -479,13 +629,12 @@ impl Test1Sim {
             match duties {
                 None => self.x = rk4_step(&self.x, t0, self.h, |_, s| m.derivative(s, v, load)),
                 Some(d) => {
-                    self.x = pwm_substep(&m, &self.x, d, v_dc, j as f64 * self.h, self.h, self.ts, load)
+                    self.x = pwm_substep(m, &self.x, d, v_dc, j as f64 * self.h, self.h, self.ts, load)
                 }
             }
             let t1 = (n + 1) as f64 * self.h;
             self.on_substep(t1);
         }
-        self.end_step(s_now, v)
     }
 
     /// Closes a control period: the applied state and voltage become the previous ones.
@@ -496,17 +645,35 @@ impl Test1Sim {
         self.check_divergence()
     }
 
+    /// The DC-link voltage now [V]: the capacitor's with `[inverter.dc_link]`, else `v_dc_v`.
+    #[inline]
+    fn v_dc_now(&self) -> f64 {
+        self.dc.as_ref().map_or(self.cfg.inverter.v_dc_v, |d| d.state.v_dc)
+    }
+
+    /// The DC-link run of `[inverter.dc_link]` (joint state, energies), `None` for the stiff V_dc.
+    pub fn dc_link(&self) -> Option<&crate::dc_link::DcLinkRun> {
+        self.dc.as_ref()
+    }
+
     #[inline]
     fn on_substep(&mut self, t: f64) {
         let speed = self.x.speed_mech;
         self.speed.push(t, speed);
+        if let Some(dc) = self.dc.as_mut() {
+            if self.pre.contains(t) {
+                dc.pre.push(t, &dc.state);
+            }
+            if self.post.contains(t) {
+                dc.post.push(t, &dc.state);
+            }
+        }
         if !(self.pre.contains(t) || self.post.contains(t)) {
             return;
         }
         let (w_ref, _) = self.speed_ref_at(t);
         let psi = self.x.psi;
-        let i = self.machine.current_dq(psi);
-        let torque = self.machine.torque(psi);
+        let (i, torque) = self.current_and_torque(psi);
         for w in [&mut self.pre, &mut self.post] {
             if w.contains(t) {
                 w.speed.push(speed);
@@ -520,9 +687,21 @@ impl Test1Sim {
 
     fn check_divergence(&self) -> Result<()> {
         let x = &self.x;
-        let i = self.machine.current_dq(x.psi);
+        let i = self.current_dq(x.psi);
         let bad = if !(x.psi.d.is_finite() && x.psi.q.is_finite() && x.speed_mech.is_finite()) {
             Some("non-finite plant state".to_string())
+        } else if let Some(map) = self.flux_map.as_ref().filter(|m| !m.contains(i)) {
+            let (d, q) = (map.i_d_axis(), map.i_q_axis());
+            Some(format!(
+                "stator current (i_d, i_q) = ({:.1}, {:.1}) A left the flux map (i_d in [{}, {}] A, i_q in \
+                 [{}, {}] A)",
+                i.d,
+                i.q,
+                d[0],
+                d[d.len() - 1],
+                q[0],
+                q[q.len() - 1]
+            ))
         } else if i.norm() > self.i_limit {
             Some(format!("stator current {:.1} A exceeds 20 x i_max_a", i.norm()))
         } else if x.speed_mech.abs() > 100.0 * self.cfg.scenario.speed_ref_rad_s.abs().max(10.0) {
@@ -552,6 +731,8 @@ impl Test1Sim {
                 post: self.obs_post.summary(),
                 speed_error_max_after_50ms_rad_s: self.obs_max_after_50ms,
             },
+            field_weakening: self.fw.as_ref().map(|f| f.summary()),
+            dc_link: self.dc.as_ref().map(|d| d.summary(&self.machine)),
         }
     }
 
@@ -565,8 +746,8 @@ impl Test1Sim {
 /// One plant sub-step [τ₀, τ₀ + h] of a period with centre-aligned PWM legs: RK4 over each
 /// constant-switch-state segment of [`PwmDuties::segments`] (spec motor-control §7.4(3)).
 #[allow(clippy::too_many_arguments)]
-fn pwm_substep(
-    m: &Machine,
+fn pwm_substep<M: Magnetics>(
+    m: &Machine<M>,
     x: &MachineState,
     d: PwmDuties,
     v_dc: f64,
@@ -581,6 +762,34 @@ fn pwm_substep(
         x = rk4_step(&x, seg.start, seg.len, |_, s| m.derivative(s, v, load));
     }
     x
+}
+
+/// What [`Test1Sim::integrate`] needs of a control period.
+#[derive(Clone, Copy)]
+struct Period {
+    k: u64,
+    s_now: SwitchState,
+    v: AlphaBeta<f64>,
+    duties: Option<PwmDuties>,
+    sc: (f64, f64),
+    load: f64,
+    v_dc: f64,
+}
+
+/// The controller's ψ*(T*) table from the flux map's MTPA at [`dtc::mtpa::FLUX_REF_POINTS`]
+/// current magnitudes up to `i_max` [A] (`pole_pairs` p).
+fn mtpa_table(map: &FluxMap, pole_pairs: f64, i_max: f64) -> Result<dtc::FluxRefTable<f64>> {
+    let pts: Vec<(f64, f64)> = map
+        .mtpa_curve(pole_pairs, i_max, dtc::mtpa::FLUX_REF_POINTS)
+        .iter()
+        .map(|p| (p.torque_nm, p.flux_wb))
+        .collect();
+    dtc::FluxRefTable::from_points(&pts).map_err(|e| {
+        crate::error::config_err(
+            "motor.flux_map_csv",
+            format!("the map's MTPA torque does not rise with the current up to motor.i_max_a ({e:?})"),
+        )
+    })
 }
 
 /// Time at which the reference profile reaches its target [s].
@@ -632,10 +841,81 @@ impl crate::stepper::Stepper for Test1Sim {
     }
 }
 
+/// The period-average stator-voltage error [V] that a dead time `t_c` [s] adds to the commanded
+/// voltage over one control period `ts` [s] (docs/INVERTER.md, the controller's compensation
+/// model of `control.dead_time_compensation_s`). Each switch turns on `t_c` after its gate edge, so
+/// the pole sits on the rail the leg current's diode chooses: a rising edge with i_x > 0 loses
+/// V_dc·t_c, a falling edge with i_x < 0 gains it, the other two edges lose nothing; one on–off
+/// cycle averages ΔV̄_x = −t_c f_leg V_dc sign(i_x). Held states: the edges between `s_from` and
+/// `s_to` at the period start. PWM `duties`: a leg with 0 < d < 1 makes one cycle per period,
+/// ΔV̄_x = −(t_c/T_s) V_dc sign(i_x). `i_abc` [A] is the measured leg current at the period start
+/// (positive into the machine); the pole errors enter through the amplitude-invariant Clarke
+/// transform, which drops their common mode.
+pub(crate) fn dead_time_error(
+    t_c: f64,
+    ts: f64,
+    v_dc: f64,
+    s_from: SwitchState,
+    s_to: SwitchState,
+    duties: Option<PwmDuties>,
+    i_abc: pmsm::Abc<f64>,
+) -> AlphaBeta<f64> {
+    let e = v_dc * t_c / ts;
+    let i = [i_abc.a, i_abc.b, i_abc.c];
+    let from = [s_from.a(), s_from.b(), s_from.c()];
+    let to = [s_to.a(), s_to.b(), s_to.c()];
+    let mut dv = [0.0; 3];
+    for x in 0..3 {
+        dv[x] = match duties {
+            Some(d) if d.0[x] > 0.0 && d.0[x] < 1.0 => {
+                if i[x] > 0.0 {
+                    -e
+                } else if i[x] < 0.0 {
+                    e
+                } else {
+                    0.0
+                }
+            }
+            Some(_) => 0.0,
+            None if !from[x] && to[x] && i[x] > 0.0 => -e,
+            None if from[x] && !to[x] && i[x] < 0.0 => e,
+            None => 0.0,
+        };
+    }
+    pmsm::Abc { a: dv[0], b: dv[1], c: dv[2] }.to_alpha_beta()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use pmsm::{MechParams, MotorParams};
+
+    #[test]
+    fn dead_time_error_averages_the_closed_form() {
+        // ΔV̄_x = −t_d f_leg V_dc sign(i_x) on the pole, ΔV̄_α = (2/3) ΔV̄_a for leg a alone.
+        let (tc, ts, vdc) = (2e-6, 20e-6, 400.0);
+        let i_pos = pmsm::Abc { a: 12.0, b: -6.0, c: -6.0 };
+        let i_neg = pmsm::Abc { a: -12.0, b: 6.0, c: 6.0 };
+        let (lo, hi) = (SwitchState::V0, SwitchState::V1);
+        for (i, sign) in [(i_pos, 1.0), (i_neg, -1.0)] {
+            // Leg a toggled every period: one on–off cycle per two periods, f_leg = 1/(2 T_s).
+            let rise = dead_time_error(tc, ts, vdc, lo, hi, None, i);
+            let fall = dead_time_error(tc, ts, vdc, hi, lo, None, i);
+            let mean_alpha = 0.5 * (rise.alpha + fall.alpha);
+            let want = -tc / (2.0 * ts) * vdc * sign * 2.0 / 3.0;
+            assert!((mean_alpha - want).abs() < 1e-12, "{mean_alpha} vs {want}");
+            assert!(rise.beta.abs() < 1e-12 && fall.beta.abs() < 1e-12);
+            // No edge, no error.
+            assert_eq!(dead_time_error(tc, ts, vdc, hi, hi, None, i), AlphaBeta::ZERO);
+            // PWM, 0 < d < 1: one cycle per period, f_leg = 1/T_s; d = 0 and 1 make no cycle.
+            let pwm = dead_time_error(tc, ts, vdc, lo, lo, Some(PwmDuties([0.37, 0.0, 1.0])), i);
+            let want = -tc / ts * vdc * sign * 2.0 / 3.0;
+            assert!((pwm.alpha - want).abs() < 1e-12, "{pwm:?}");
+        }
+        // A zero current chooses no diode.
+        let z = pmsm::Abc { a: 0.0, b: 0.0, c: 0.0 };
+        assert_eq!(dead_time_error(tc, ts, vdc, SwitchState::V0, SwitchState::V7, None, z), AlphaBeta::ZERO);
+    }
 
     #[test]
     fn pwm_substeps_split_exactly_at_the_switching_instants() {

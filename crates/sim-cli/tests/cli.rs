@@ -265,3 +265,54 @@ fn a_run_reproduces_from_its_own_config_and_records_it_in_the_mcap() {
         }
     }
 }
+
+#[test]
+fn test1_fw_runs_above_base_speed_and_reproduces_from_its_config() {
+    // A short field-weakening ramp: the torque limit from the start (3000 rad/s²) to 700 rad/s.
+    let out = tmp("t1fw");
+    let o = bin()
+        .args(["test1-fw", "--set", "scenario.t_end_s=0.5", "--set", "scenario.load_step_s=0.4"])
+        .args(["--set", "scenario.profile.accel_rad_s2=3000.0", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("field weakening") && stdout.contains("on the torque limit"), "{stdout}");
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap();
+    assert_eq!(m["scenario"], "test1-fw");
+    let fw = &m["field_weakening"];
+    assert_eq!(
+        keys(fw),
+        [
+            "base_speed_mech_rad_s",
+            "corner_flux_wb",
+            "max_speed_mech_rad_s",
+            "post",
+            "pre",
+            "speed_max_rad_s",
+            "torque_limited",
+            "voltage_margin"
+        ]
+    );
+    // Post window [0.467, 0.5) s after the 10 N·m step at 0.4 s: 700 rad/s held, flux at ψ_max.
+    let speed = m["windows"]["post"]["speed_mean_rad_s"].as_f64().unwrap();
+    assert!((speed - 700.0).abs() < 3.5, "{speed}");
+    let ratio = fw["post"]["flux_to_limit_mean"].as_f64().unwrap();
+    assert!((ratio - 1.0).abs() < 0.02, "{ratio}");
+    assert!(fw["torque_limited"]["time_s"].as_f64().unwrap() > 0.1);
+    assert!(stdout.contains(m["trace_sha256"].as_str().unwrap()));
+    assert!(out.join("trace.mcap").exists() && out.join("trace.csv").exists());
+    // Its config.toml reproduces the digest under plain `test1`.
+    let o = bin()
+        .arg("test1")
+        .arg("--config")
+        .arg(out.join("config.toml"))
+        .arg("--out")
+        .arg(tmp("t1fw2"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(printed_digest(&o), m["trace_sha256"].as_str().unwrap());
+}

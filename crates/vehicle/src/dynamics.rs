@@ -7,7 +7,8 @@ use crate::params::{Kinematics, Params, is_front, side_sign};
 use crate::resistance::grade_force;
 use crate::state::{Energy, Inputs, State};
 use crate::tyre::{LongitudinalTyre, friction_circle, lateral_force, longitudinal_force};
-use crate::wheel::{ContactVelocity, contact_velocity, slip_angles, slip_ratio};
+use crate::wheel::{ContactVelocity, contact_velocity, slip_angles_with, slip_ratio};
+use numerics::Kernels;
 use numerics::gateway as math;
 
 /// Power terms of the energy balance [W] (spec vehicle §6.5 #10); they are the derivatives of
@@ -100,6 +101,8 @@ pub struct RhsContext {
     grade_force: f64,
     /// Cornering stiffness per wheel [N/rad].
     cornering: [f64; 4],
+    /// The atan kernel of the tyre model: libm's bits (default) or the `fast` scheme's own.
+    kernels: Kernels,
 }
 
 impl RhsContext {
@@ -122,6 +125,7 @@ impl RhsContext {
             wheel_friction: p.wheel_friction_nms(),
             grade_force: grade_force(p),
             cornering: core::array::from_fn(|i| p.cornering_stiffness_npr(i)),
+            kernels: Kernels::Libm,
         };
         ctx.set_steering(delta_wheel);
         ctx
@@ -135,6 +139,13 @@ impl RhsContext {
             Kinematics::Exact => core::array::from_fn(|i| math::sin_cos(delta_wheel[i])),
             Kinematics::Linear => [(0.0, 1.0); 4],
         };
+    }
+
+    /// The atan kernel of the slip angles and the Magic Formula: [`Kernels::Libm`] (default, the
+    /// `reference` scheme) or [`Kernels::Own`] (the `fast` scheme, ≤ 1 ulp, other bits).
+    #[inline]
+    pub fn set_kernels(&mut self, kernels: Kernels) {
+        self.kernels = kernels;
     }
 
     /// The parameters.
@@ -220,14 +231,14 @@ fn rhs_core(
     let cv: [ContactVelocity; 4] =
         core::array::from_fn(|i| contact_velocity(s.vx, s.vy, s.r, pos[i].0, pos[i].1, ctx.sin_cos_delta[i]));
     let kappa: [f64; 4] = core::array::from_fn(|i| slip_ratio(rw * s.wheel_speed[i], cv[i].u_mps, v_eps));
-    let alpha = slip_angles(p.kinematics, &cv, &ctx.delta_wheel, s.vx, v_eps);
+    let alpha = slip_angles_with(p.kinematics, &cv, &ctx.delta_wheel, s.vx, v_eps, ctx.kernels);
     let fx0: [f64; 4] = match p.longitudinal_tyre {
         LongitudinalTyre::MagicFormula => {
             // magic_formula (§3.1), F_x0 = F_z D sin(C atan(Bκ − E(Bκ − atan Bκ))).
             let (b, c, d, e) = (p.mf_b, p.mf_c, p.friction_coeff, p.mf_e);
             let bk: [f64; 4] = core::array::from_fn(|i| b * kappa[i]);
-            let a1 = math::atan4(bk);
-            let a2 = math::atan4(core::array::from_fn(|i| bk[i] - e * (bk[i] - a1[i])));
+            let a1 = math::atan4_with(bk, ctx.kernels);
+            let a2 = math::atan4_with(core::array::from_fn(|i| bk[i] - e * (bk[i] - a1[i])), ctx.kernels);
             let sn = math::sin4(core::array::from_fn(|i| c * a2[i]));
             core::array::from_fn(|i| fz_n[i] * (d * sn[i]))
         }
@@ -330,5 +341,34 @@ mod tests {
             assert_eq!(rhs_with(&ctx, &s, &inp.wheel_torque), (ds, dg));
             assert_eq!(derivative_with(&ctx, &s, &inp.wheel_torque), ds);
         }
+    }
+
+    /// The `fast` scheme's atan kernel (≤ 1 ulp, other bits) moves the derivatives only at
+    /// rounding level, and does move some; with `Kernels::Libm` set back the bits are libm's.
+    #[test]
+    fn own_atan_kernel_changes_bits_only_at_rounding_level() {
+        let p = Params::paper();
+        let inp = Inputs::from_steering(&p, 0.02, [23.0, 18.0, 22.0, 17.0]);
+        let v = |d: &State| {
+            [d.vx, d.vy, d.r, d.wheel_speed[0], d.wheel_speed[1], d.wheel_speed[2], d.wheel_speed[3]]
+        };
+        let mut differ = 0;
+        for j in 0..2000 {
+            let mut s = State::rolling(&p, 20.0);
+            s.vy = -0.105 + 1e-4 * j as f64;
+            s.r = 0.087;
+            s.wheel_speed = core::array::from_fn(|i| 67.0 + 0.001 * (j * (i + 1)) as f64);
+            let mut ctx = RhsContext::new(&p, &inp.delta_wheel);
+            let libm = derivative_with(&ctx, &s, &inp.wheel_torque);
+            ctx.set_kernels(Kernels::Own);
+            let own = derivative_with(&ctx, &s, &inp.wheel_torque);
+            differ += (v(&libm) != v(&own)) as u32;
+            for (x, y) in v(&libm).iter().zip(&v(&own)) {
+                assert!((x - y).abs() <= 1e-12 * x.abs().max(1.0), "{x:e} vs {y:e}");
+            }
+            ctx.set_kernels(Kernels::Libm);
+            assert_eq!(derivative_with(&ctx, &s, &inp.wheel_torque), libm);
+        }
+        assert!(differ > 0, "the own kernel is not in use");
     }
 }

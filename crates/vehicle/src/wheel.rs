@@ -5,6 +5,7 @@
 //! viscous friction G²f_vΩ are owned by this crate ([`spin_acceleration`]).
 
 use crate::params::{Kinematics, Params};
+use numerics::Kernels;
 use numerics::gateway as math;
 
 /// Velocity of a wheel's contact point in the wheel frame (spec vehicle §2.2) [m/s].
@@ -65,10 +66,24 @@ pub fn slip_angles(
     vx: f64,
     floor_mps: f64,
 ) -> [f64; 4] {
+    slip_angles_with(kinematics, cv, delta, vx, floor_mps, Kernels::Libm)
+}
+
+/// [`slip_angles`] with the chosen atan kernel in exact kinematics ([`Kernels::Own`] in the
+/// `fast` scheme: ≤ 1 ulp, not libm's bits).
+#[inline(always)]
+pub fn slip_angles_with(
+    kinematics: Kinematics,
+    cv: &[ContactVelocity; 4],
+    delta: &[f64; 4],
+    vx: f64,
+    floor_mps: f64,
+    kernels: Kernels,
+) -> [f64; 4] {
     match kinematics {
         Kinematics::Exact => {
             let q = core::array::from_fn(|i| cv[i].w_mps / math::max(math::abs(cv[i].u_mps), floor_mps));
-            math::atan4(q).map(|a| -a)
+            math::atan4_with(q, kernels).map(|a| -a)
         }
         Kinematics::Linear => {
             core::array::from_fn(|i| slip_angle(kinematics, cv[i], delta[i], vx, floor_mps))

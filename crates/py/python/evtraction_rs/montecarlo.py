@@ -22,6 +22,7 @@ import time
 from typing import Any, Dict, List, Optional
 
 from ._sweep import held, run_sweep_text, wilson
+from .distributed import add_cluster_arguments, cluster_client
 
 SOURCES = ("encoder", "mras")
 ESTIMATORS = ("pure", "hybrid")
@@ -179,9 +180,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     ap.add_argument("--seed", type=int, default=1, help="seed of every draw (default 1)")
     ap.add_argument("--controller", default="dtc", choices=["dtc", "dtnc"], help="switching controller (default dtc)")
     ap.add_argument("--quick", action="store_true", help="a 0.1 s Test 1 (checks the pipeline, not the drive)")
-    where = ap.add_mutually_exclusive_group()
-    where.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler address")
-    where.add_argument("--local", metavar="N", type=int, help="LocalCluster of N worker processes")
+    add_cluster_arguments(ap)
     ap.add_argument("--threads", type=int, default=0, help="Rust pool threads without Dask (0 = all cores)")
     ap.add_argument("--chunk", type=int, default=None, help="cases per task")
     ap.add_argument("--out", default="out/montecarlo", help="output directory (default out/montecarlo)")
@@ -190,25 +189,13 @@ def main(argv: Optional[List[str]] = None) -> int:
     text = sweep_text(a.draws, a.seed, a.quick, a.controller)
     with open(os.path.join(a.out, "montecarlo.toml"), "w", encoding="utf-8") as f:
         f.write(text)
-    cluster = client = None
-    try:
-        if a.scheduler or a.local:
-            from distributed import Client, LocalCluster
-
-            if a.scheduler:
-                client = Client(a.scheduler)
-            else:
-                cluster = LocalCluster(n_workers=a.local, threads_per_worker=1, processes=True, dashboard_address=":0")
-                client = Client(cluster)
+    if a.local is not None and a.local < 1:
+        ap.error("--local needs at least 1 worker")
+    with cluster_client(a.scheduler, a.local) as client:
         t0 = time.perf_counter()
         df = run_sweep_text(text, executor=client, chunk=a.chunk, out=os.path.join(a.out, "sweep.parquet"),
                             threads=a.threads)
         wall = time.perf_counter() - t0
-    finally:
-        if client is not None:
-            client.close()
-        if cluster is not None:
-            cluster.close()
     df.to_csv(os.path.join(a.out, "sweep.csv"), index=False)
     s = summary(df)
     s["wall_s"] = wall

@@ -18,13 +18,13 @@
 //!   to [−1, 1]; the limits are those of the termination (currents, speeds), 2 Φ_f (fluxes), 2 T_n
 //!   (torques), 60 m/s (vehicle speeds).
 
-use super::{Action, ExternalTest1, ExternalTest2, Test1Obs, Test2Obs};
+use super::{Action, Action2, ExternalTest1, ExternalTest2, Test1Obs, Test2Obs};
 use crate::config::Test1Config;
 use crate::error::{Result, config_err};
 use crate::test1::Test1Sim;
 use crate::test2::{Test2Config, Test2Sim};
+use pmsm::MotorParams;
 use pmsm::math::Real;
-use pmsm::{MotorParams, SwitchState};
 use std::sync::Arc;
 
 /// Episode settings (see the module documentation for the definitions).
@@ -52,6 +52,11 @@ pub struct EnvSettings {
     pub speed_limit_rad_s: f64,
     /// Record the trace (and its digest); off by default (cheaper steps and snapshots).
     pub trace: bool,
+    /// Evaluate the built-in switching selector at every step (default true). Every action
+    /// replaces its decision, so `false` saves its cost (large for the DTNC's network); the speed
+    /// loop, MTPA, estimator and MRAS still run, and the raw observation's built-in decision then
+    /// repeats the last applied state.
+    pub builtin_selector: bool,
 }
 
 impl EnvSettings {
@@ -69,6 +74,7 @@ impl EnvSettings {
             current_limit_a: f64::NAN,
             speed_limit_rad_s: f64::NAN,
             trace: false,
+            builtin_selector: true,
         }
     }
     /// The Test 2 defaults (references in m/s).
@@ -205,14 +211,17 @@ pub struct Test1Env {
     steps: u64,
     ref_now: f64,
     seed: Option<u64>,
+    /// The duty cycles of the last action if it was a PWM one (the observation's leg entries).
+    duties_prev: Option<[f64; 3]>,
 }
 
 impl Test1Env {
     /// Builds the environment (`net`: DTNC weights if the config's controller needs them).
     pub fn new(cfg: Test1Config, net: Option<nn::AnyMlp<f64>>, set: EnvSettings) -> Result<Self> {
         set.validate()?;
-        let mut t = Test1Sim::with_network(cfg, net)?;
+        let mut t = Test1Sim::with_network(cfg.clone(), net)?;
         t.set_trace_off();
+        t.set_builtin_selector(set.builtin_selector);
         let lim = Limits::of(&cfg.motor, cfg.inverter.v_dc_v, &set);
         let x = ExternalTest1::new(t.clone());
         Ok(Self {
@@ -224,6 +233,7 @@ impl Test1Env {
             steps: 0,
             ref_now: 0.0,
             seed: None,
+            duties_prev: None,
         })
     }
     /// The limits in force.
@@ -291,14 +301,16 @@ impl GymEnv for Test1Env {
 
     fn reset(&mut self, seed: u64) -> Result<()> {
         let (t, cfg, net) = &*self.template;
-        let mut sim = if self.set.trace { Test1Sim::with_network(*cfg, *net)? } else { t.clone() };
+        let mut sim = if self.set.trace { Test1Sim::with_network(cfg.clone(), *net)? } else { t.clone() };
         if !self.set.trace {
             sim.set_trace_off();
         }
+        sim.set_builtin_selector(self.set.builtin_selector);
         self.x = ExternalTest1::new(sim);
         self.seed = Some(seed);
         self.rng = Rng(seed);
         self.steps = 0;
+        self.duties_prev = None;
         self.draw_reference();
         self.x.observe()?;
         Ok(())
@@ -310,6 +322,10 @@ impl GymEnv for Test1Env {
         let sw = match a {
             Action::Switch(s) => prev.leg_changes(s),
             Action::Duties(_) => 0,
+        };
+        self.duties_prev = match a {
+            Action::Duties(d) => Some(d),
+            Action::Switch(_) => None,
         };
         self.steps += 1;
         self.draw_reference();
@@ -329,6 +345,11 @@ impl GymEnv for Test1Env {
         let (ps, pt) = (2.0 * l.flux_wb, 2.0 * l.torque_nm);
         let (s, c) = Real::sin_cos(o.theta_elec_rad);
         let sw = o.applied_switch as u8;
+        // The legs over [k−1, k]: the applied switch state, or the duty cycles of a PWM action.
+        let legs = match self.duties_prev {
+            Some(d) => d.map(|x| x as f32),
+            None => [((sw >> 2) & 1) as f32, ((sw >> 1) & 1) as f32, (sw & 1) as f32],
+        };
         let v = [
             clip(o.i_alpha_a / l.current_a),
             clip(o.i_beta_a / l.current_a),
@@ -342,9 +363,9 @@ impl GymEnv for Test1Env {
             clip(o.torque_ref_nm / pt),
             clip(c),
             clip(s),
-            ((sw >> 2) & 1) as f32,
-            ((sw >> 1) & 1) as f32,
-            (sw & 1) as f32,
+            legs[0],
+            legs[1],
+            legs[2],
             clip(o.load_torque_nm / pt),
         ];
         out[..v.len()].copy_from_slice(&v);
@@ -403,6 +424,7 @@ impl Test2Env {
         set.validate()?;
         let mut t = Test2Sim::new(cfg)?;
         t.set_trace_off();
+        t.set_builtin_selector(set.builtin_selector);
         let lim = Limits::of(&cfg.motor, cfg.inverter.v_dc_v, &set);
         let x = ExternalTest2::new(t.clone());
         Ok(Self { template: Arc::new((t, cfg)), set, lim, x, rng: Rng(0), steps: 0, seed: None })
@@ -463,7 +485,7 @@ impl Test2Env {
 }
 
 impl GymEnv for Test2Env {
-    type Act = [SwitchState; 2];
+    type Act = Action2;
     const OBS_LEN: usize = OBS2_NAMES.len();
 
     fn reset(&mut self, seed: u64) -> Result<()> {
@@ -471,21 +493,22 @@ impl GymEnv for Test2Env {
         if !self.set.trace {
             sim.set_trace_off();
         }
+        sim.set_builtin_selector(self.set.builtin_selector);
         self.x = ExternalTest2::new(sim);
         self.seed = Some(seed);
         self.rng = Rng(seed);
         self.steps = 0;
         self.draw_reference();
-        self.x.observe();
+        self.x.observe()?;
         Ok(())
     }
 
-    fn step(&mut self, a: [SwitchState; 2]) -> Result<StepResult> {
+    fn step(&mut self, a: Action2) -> Result<StepResult> {
         self.x.act(Some(a))?;
         self.steps += 1;
         self.draw_reference();
         let done = self.x.sim.step_index() >= self.x.sim.steps_total();
-        let o = if done { self.x.obs } else { *self.x.observe() };
+        let o = if done { self.x.obs } else { *self.x.observe()? };
         let m = self.x.sim.machine();
         let over_i =
             self.x.sim.state().motors.iter().any(|e| m.current_dq(e.psi).norm() > self.lim.current_a);

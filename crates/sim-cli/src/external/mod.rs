@@ -9,9 +9,10 @@
 //! duty cycles (the exact segment integration of the `ann-pwm` mode, motor-control §7.4(3)). The
 //! built-in speed loop, MTPA, estimator and MRAS keep running either way, so an agent may replace
 //! only the switching layer (the DTNC's job) and read T*, ψ* from the observation, or ignore them
-//! and do everything itself. Without an action (`None`) the built-in decision is applied: stepping
+//! and do everything itself; `set_builtin_selector(false)` then skips the built-in switching
+//! selector altogether. Without an action (`None`) the built-in decision is applied: stepping
 //! that way is bit-identical to [`Test1Sim::step`] (same digest). Test 2 ([`ExternalTest2`]) takes
-//! one switch state per inverter.
+//! one [`Action2`] per period: a switch state or three duty cycles per inverter.
 //!
 //! **Snapshots.** [`Test1Sim`] and [`Test2Sim`] derive `Clone` over their whole state (plant,
 //! controllers, observers, noise source, metric accumulators, the trace and its running sha256), so
@@ -57,6 +58,41 @@ impl Action {
             return Err(config_err("action", format!("duty cycles must be in [0, 1] (got {d:?})")));
         }
         Ok(Self::Duties(d))
+    }
+}
+
+/// What the outside applies to Test 2's two inverters (A: M1 + M2, B: M3 + M4) over one control
+/// period [k, k+1].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Action2 {
+    /// One switch state S_abc per inverter.
+    Switch([SwitchState; 2]),
+    /// Per-leg duty cycles [d_a, d_b, d_c] ∈ [0, 1] per inverter, centre-aligned PWM over the
+    /// period, integrated exactly over its switching instants (as [`Action::Duties`]).
+    Duties([[f64; 3]; 2]),
+}
+
+impl Action2 {
+    /// A switch-state action from two codes 0..=7 (typed error otherwise).
+    pub fn switch(codes: [u8; 2]) -> Result<Self> {
+        if codes.iter().any(|c| *c > 7) {
+            return Err(config_err("action", format!("switch states must be 0..=7 (got {codes:?})")));
+        }
+        Ok(Self::Switch([SwitchState(codes[0]), SwitchState(codes[1])]))
+    }
+
+    /// A duty-cycle action; every duty must be finite and in [0, 1] (typed error otherwise).
+    pub fn duties(d: [[f64; 3]; 2]) -> Result<Self> {
+        if d.iter().flatten().any(|x| !(x.is_finite() && (0.0..=1.0).contains(x))) {
+            return Err(config_err("action", format!("duty cycles must be in [0, 1] (got {d:?})")));
+        }
+        Ok(Self::Duties(d))
+    }
+}
+
+impl From<[SwitchState; 2]> for Action2 {
+    fn from(s: [SwitchState; 2]) -> Self {
+        Self::Switch(s)
     }
 }
 
@@ -481,17 +517,17 @@ impl ExternalTest2 {
         self.pending.is_none() && self.sim.step_index() >= self.sim.steps_total()
     }
     /// The observation at t_k.
-    pub fn observe(&mut self) -> &Test2Obs {
+    pub fn observe(&mut self) -> Result<&Test2Obs> {
         if self.pending.is_none() {
-            let p = self.sim.control();
+            let p = self.sim.control()?;
             self.obs = Test2Obs::of(&self.sim, &p);
             self.pending = Some(p);
         }
-        &self.obs
+        Ok(&self.obs)
     }
-    /// Applies one switch state per inverter (A, B) (`None`: the built-in decisions).
-    pub fn act(&mut self, actions: Option<[SwitchState; 2]>) -> Result<()> {
-        self.observe();
+    /// Applies one action to the two inverters (A, B) (`None`: the built-in decisions).
+    pub fn act(&mut self, actions: Option<Action2>) -> Result<()> {
+        self.observe()?;
         let p = self.pending.take().expect("observed above");
         self.log.push(Event::Act2(actions));
         self.observe_logged = false;
@@ -504,9 +540,9 @@ impl ExternalTest2 {
         }
     }
     /// [`Self::act`] then [`Self::observe`].
-    pub fn step(&mut self, actions: Option<[SwitchState; 2]>) -> Result<&Test2Obs> {
+    pub fn step(&mut self, actions: Option<Action2>) -> Result<&Test2Obs> {
         self.act(actions)?;
-        Ok(self.observe())
+        self.observe()
     }
     /// Overrides v* [m/s] (see [`Test2Sim::set_speed_ref`]).
     pub fn set_speed_ref(&mut self, v: Option<f64>) {
@@ -536,7 +572,7 @@ impl ExternalTest2 {
         for e in events {
             match *e {
                 Event::Observe => {
-                    x.observe();
+                    x.observe()?;
                 }
                 Event::Act2(a) => x.act(a)?,
                 Event::Act(_) | Event::Load(_) => {

@@ -91,7 +91,13 @@ fn test2_no_action_matches_and_snapshots_are_exact() {
         x.step(None).unwrap();
     }
     assert_eq!(x.sim().trace().digest(), plain.trace().digest());
-    let a = |k: u64| [SwitchState((k % 8) as u8), SwitchState(((k / 3) % 8) as u8)];
+    let a = |k: u64| {
+        if k % 5 == 2 {
+            Action2::duties([[0.3, 0.6, (k % 10) as f64 / 10.0], [1.0, 0.0, 0.45]]).unwrap()
+        } else {
+            Action2::Switch([SwitchState((k % 8) as u8), SwitchState(((k / 3) % 8) as u8)])
+        }
+    };
     let snap = x.clone();
     for k in 0..300 {
         x.step(Some(a(k))).unwrap();
@@ -130,6 +136,54 @@ fn env_reset_is_deterministic_and_rewards_are_bounded() {
     assert_ne!(run(&mut e, 4).1, a.1);
     let mut v = Test2Env::new(load_config("", &[]).unwrap(), EnvSettings::test2()).unwrap();
     v.reset(1).unwrap();
-    let r = v.step([SwitchState(3), SwitchState(5)]).unwrap();
+    let r = v.step(Action2::Switch([SwitchState(3), SwitchState(5)])).unwrap();
     assert!((-1.0..=0.0).contains(&r.reward) && !r.truncated);
+}
+
+/// Duties of 0 or 1 hold every leg over the whole period: the same as the switch state.
+fn test2_duties_at_the_rails_are_switch_states(cfg: &str) {
+    let mk = || ExternalTest2::new(Test2Sim::new(load_config(cfg, &[]).unwrap()).unwrap());
+    let (mut s, mut d) = (mk(), mk());
+    let legs = |c: u8| [(c >> 2 & 1) as f64, (c >> 1 & 1) as f64, (c & 1) as f64];
+    for k in 0..300u64 {
+        let c = [(k % 8) as u8, ((k * 3 + 1) % 8) as u8];
+        s.step(Some(Action2::switch(c).unwrap())).unwrap();
+        d.step(Some(Action2::duties([legs(c[0]), legs(c[1])]).unwrap())).unwrap();
+    }
+    assert_eq!(s.sim().state(), d.sim().state());
+}
+
+#[test]
+fn test2_duties_at_the_rails_are_switch_states_in_both_schemes() {
+    test2_duties_at_the_rails_are_switch_states("");
+    test2_duties_at_the_rails_are_switch_states("[integrator]\nscheme = \"reference\"\n");
+}
+
+#[test]
+fn skipping_the_built_in_selector_changes_nothing_under_external_switch_states() {
+    let mut on = ExternalTest1::new(sim1());
+    let mut s = sim1();
+    s.set_builtin_selector(false);
+    let mut off = ExternalTest1::new(s);
+    for k in 0..2_000 {
+        let c = ((k * 5 + k / 9) % 8) as u8;
+        let a = Action::switch(c).unwrap();
+        on.step(Some(a)).unwrap();
+        off.step(Some(a)).unwrap();
+        let (o1, o2) = (on.observe().unwrap().to_array(), off.observe().unwrap().to_array());
+        // Everything but the built-in decision (which repeats the last action when skipped).
+        let b = TEST1_OBS_LEN - 4;
+        assert_eq!(o1[..b], o2[..b]);
+        assert_eq!(o2[b], c as f64);
+    }
+    assert_eq!(on.sim().trace().digest(), off.sim().trace().digest());
+    let mut v2 = sim2();
+    v2.set_builtin_selector(false);
+    let (mut a2, mut b2) = (ExternalTest2::new(sim2()), ExternalTest2::new(v2));
+    for k in 0..300u64 {
+        let a = Action2::switch([(k % 8) as u8, ((k / 2) % 8) as u8]).unwrap();
+        a2.step(Some(a)).unwrap();
+        b2.step(Some(a)).unwrap();
+    }
+    assert_eq!(a2.sim().trace().digest(), b2.sim().trace().digest());
 }

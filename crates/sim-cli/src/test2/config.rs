@@ -124,6 +124,87 @@ impl Test2Scenario {
     }
 }
 
+/// Where the sensorless speed loop takes its speed from (`speed_observer.kind`).
+///
+/// Test 2 default: [`Self::Mechanical`]. Why (measured in Test 2-HS, straight window 5–6 s, with
+/// the MRAS speed fed straight into the loop through the 30 ms filter, σ(T*) = 10.1 N·m against
+/// 0.08 N·m with the encoder):
+/// * the MRAS speed error ω̂ − Ω is ≈ 0.5 rad/s RMS, mostly at 1–25 kHz (the k_p ε path, §5.2),
+///   and the loop's proportional gain J_loop(c + k + ε/φ) ≈ 6.1·10³ N·m per rad/s turns even that
+///   filtered (the filter leaves 33/ω of it, and the 10 kHz speed loop aliases the rest down) into
+///   N·m: T* had 7 N·m RMS above 1 kHz;
+/// * in 4–200 Hz the error is a deterministic function of T* (coherence 0.97–1.0): ≈ 1.6·10⁻⁵ s·dT*/dt,
+///   a torque-proportional bias of the MRAS angle of ≈ 5·10⁻⁵ rad electrical per N·m, the same with
+///   K_p = 0.2 or 0.02 and with the encoder in the loop. Differentiated, it closes a second loop
+///   T* → ω̂ → T* of gain ≈ P·1.6·10⁻⁵/τ_ω ≈ 3 over a broad band; it is what raises the MRAS noise
+///   from 0.09 rad/s (encoder in the loop) to 0.48 rad/s at 3–10 kHz.
+///
+/// Any speed taken from the MRAS angle alone (its own speed, a longer angle difference, a PLL on
+/// it) carries that bias's derivative; lowering K_p only removes part of the kHz noise (σ(T*) =
+/// 4.5, 2.9, 1.6 N·m at K_p = 0.1, 0.05, 0.02). The mechanical observer takes the high frequencies
+/// from the model J_loop Ω̇ = T̂_e − T̂_L instead, and the MRAS angle only below ω_o = 10 rad/s, so
+/// neither the kHz noise nor the torque-correlated error reaches the loop; with that the loop needs
+/// no long filter (τ_ω = 2 ms, the loop on the J_loop model has ≈ 60° phase margin), which a
+/// model-driven speed requires: with τ_ω = 30 ms a loop closed on 1/(J_loop s) has no phase margin
+/// left at its ≈ 12 Hz crossover. Measured (24 s runs, `fast`): σ(T*) = 0.07 N·m in Test 2-HS and
+/// 0.08 N·m in Test 2, the straight split within 0.03 N·m of the encoder's.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SpeedObserverKind {
+    /// The MRAS speed Ω̂ itself (spec motor-control §5), through `control.smc.filter_tau_s`.
+    Mras,
+    /// A mechanical observer per machine ([`observer::MechObserver`]): J_loop Ω̂̇ = T̂_e − T̂_L,
+    /// driven by the flux estimator's torque T̂_e and corrected by the MRAS angle, through
+    /// `speed_observer.loop_filter_tau_s`. Default.
+    #[default]
+    Mechanical,
+}
+
+/// `[speed_observer]` of Test 2: the speed the **sensorless** speed loops use (no effect with
+/// `control.speed_source = "encoder"`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SpeedObserverConfig {
+    /// `mechanical` (default) or `mras`.
+    pub kind: SpeedObserverKind,
+    /// Observer bandwidth ω_o [rad/s] (triple pole). Default 10: well below the loop's crossover
+    /// (≈ 180 rad/s with τ_ω = 2 ms on J_loop), so the MRAS angle's kHz noise and torque-correlated
+    /// error stay out of the loop, and fast against the load changes it must follow (turn-in over
+    /// 1.5 s; a load step is absorbed by T̂_L within ≈ 0.5 s). Measured σ(T*) in Test 2-HS: 0.063,
+    /// 0.067, 0.073 N·m at ω_o = 5, 10, 20 rad/s; in Test 2 0.08 (10) and 0.17 N·m (20).
+    pub bandwidth_rad_s: f64,
+    /// Observer model inertia J [kg·m²], motor shaft; `None` (default) = `control.smc.inertia_kgm2`
+    /// (J_loop, vehicle Decision 10).
+    pub inertia_kgm2: Option<f64>,
+    /// The speed loop's filter τ_ω [s] when it takes the observer's speed (replaces
+    /// `control.smc.filter_tau_s` then). Default 2e-3 (the motor spec's §6.2 value).
+    pub loop_filter_tau_s: f64,
+}
+
+impl Default for SpeedObserverConfig {
+    fn default() -> Self {
+        Self {
+            kind: SpeedObserverKind::Mechanical,
+            bandwidth_rad_s: 10.0,
+            inertia_kgm2: None,
+            loop_filter_tau_s: 2e-3,
+        }
+    }
+}
+
+impl SpeedObserverConfig {
+    /// Validates the fields, naming the offending one (ω_o T_s ≤ 0.1 is checked when the observer
+    /// is built).
+    pub fn validate(&self) -> Result<()> {
+        positive("speed_observer.bandwidth_rad_s", self.bandwidth_rad_s)?;
+        if let Some(j) = self.inertia_kgm2 {
+            positive("speed_observer.inertia_kgm2", j)?;
+        }
+        positive("speed_observer.loop_filter_tau_s", self.loop_filter_tau_s)?;
+        Ok(())
+    }
+}
+
 /// `[output]` of Test 2.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -152,10 +233,13 @@ pub struct Test2Config {
     /// (35.06 kg·m²: the wheel's J_i = 1.304 plus its quarter of the vehicle mass through the tyre),
     /// and its friction f_v referred to the motor shaft; c, k, ε, φ keep the spec §6.2 values (the
     /// gains scale with J); the speed filter is τ_ω = [`TEST2_SPEED_FILTER_TAU_S`] = 30 ms (not 2 ms,
-    /// see there). Set `control.smc.inertia_kgm2` yourself if you change `[vehicle]`.
+    /// see there; the default sensorless loop uses `speed_observer.loop_filter_tau_s`). Set
+    /// `control.smc.inertia_kgm2` yourself if you change `[vehicle]`.
     pub control: ControlConfig,
     /// MRAS observers (one per machine).
     pub observer: ObserverConfig,
+    /// The sensorless speed loops' speed: the MRAS's or a mechanical observer's.
+    pub speed_observer: SpeedObserverConfig,
     /// Vehicle parameters (vehicle §0.3, gear ratio, motor inertia and friction).
     pub vehicle: Params,
     /// Scenario.
@@ -187,6 +271,7 @@ impl Default for Test2Config {
             inverter: InverterParams::default(),
             control,
             observer: ObserverConfig::default(),
+            speed_observer: SpeedObserverConfig::default(),
             vehicle: p,
             scenario: Test2Scenario::default(),
             output: Test2Output::default(),
@@ -196,15 +281,17 @@ impl Default for Test2Config {
 }
 
 /// Test 2 default of the speed loop's filter time constant τ_ω [s] (`control.smc.filter_tau_s`,
-/// motor-control §6.2; Test 1 keeps 2 ms).
+/// motor-control §6.2; Test 1 keeps 2 ms) for the encoder's speed, and for the MRAS speed with
+/// `speed_observer.kind = "mras"` (the default sensorless loop takes the mechanical observer's
+/// speed through `speed_observer.loop_filter_tau_s` = 2 ms instead, see [`SpeedObserverKind`]).
 ///
 /// With J_loop = 35.06 kg·m² ([`speed_loop_inertia_kgm2`], vehicle Decision 10) the loop's
 /// proportional gain is J_loop(c + k + ε/φ) ≈ 6.1·10³ N·m per rad/s. Two reasons for 30 ms:
-/// * **Sensorless** (vehicle §6.5 #4, #14): the MRAS speed carries the k_p ε path of its PI (§5.2),
-///   ≈ 1 rad/s RMS at the sample rate; through a 2 ms filter that gain turns it into a T* that
+/// * **The raw MRAS speed** (vehicle §6.5 #4, #14): it carries the k_p ε path of its PI (§5.2),
+///   ≈ 0.5 rad/s RMS at the sample rate; through a 2 ms filter that gain turns it into a T* that
 ///   bangs between ±T_max (σ(T*) ≈ 61 N·m at 2 m/s), which raises the DTC current ripple, hence the
 ///   MRAS noise, and biases the split (12.00/11.48 N·m against 11.39/11.38 with the encoder). At
-///   30 ms σ(T*) ≈ 11 N·m and the split is within 0.05 N·m of the encoder's.
+///   30 ms σ(T*) ≈ 11 N·m and the split is within 0.3 N·m of the encoder's.
 /// * **Road speed** (Decision 10, the delay margin of the 20 m/s wheel mode): at 20 m/s the tyre
 ///   couples the wheel (J_i = 1.304) to its quarter car (M R_w²/4 = 33.75 kg·m²) through the slip
 ///   damping b = C_κ R_w²/v ≈ 310 N·m·s/rad (C_κ = B C D, b/J_i ≈ 240 s⁻¹), so above that rate the
@@ -213,8 +300,10 @@ impl Default for Test2Config {
 ///   (the SMC inside its boundary layer) crosses over at 1.48·10³ rad/s with 22° phase margin and a
 ///   delay margin PM/ω_c = 0.26 ms (13 control periods of 20 µs) at τ_ω = 2 ms; at τ_ω = 30 ms at
 ///   359 rad/s, 32°, **1.54 ms = 77 control periods** (15 speed-loop periods of 100 µs). At 2 m/s
-///   (b/J_i ≈ 2.4·10³ s⁻¹, wheel and car move together) it is 91 rad/s, 41°, 7.8 ms. Measured:
-///   σ(T*) in the Test 2-HS straight ≤ 0.1 N·m with the encoder (`straight.torque_ref_std_nm`).
+///   (b/J_i ≈ 2.4·10³ s⁻¹, wheel and car move together) it is 91 rad/s, 41°, 7.8 ms; the slip zero
+///   b/J_c ≈ 92 rad/s supplies that margin (closed on 1/(J_loop s) alone the loop would have none).
+///   Measured: σ(T*) in the Test 2-HS straight ≤ 0.1 N·m with the encoder
+///   (`straight.torque_ref_std_nm`).
 pub const TEST2_SPEED_FILTER_TAU_S: f64 = 0.03;
 
 /// Inertia seen by one motor's speed loop [kg·m²], referred to the motor shaft (motor-control §6.2
@@ -265,15 +354,25 @@ impl Test2Config {
             ));
         }
         self.control.validate()?;
-        self.integrator.validate(self.control.control_period_s)?;
-        if self.control.precision != crate::config::Precision::F64 {
-            return Err(config_err("control.precision", "Test 2 runs its controllers in f64 only"));
+        if self.inverter.dc_link.is_some() {
+            return Err(config_err(
+                "inverter.dc_link",
+                "DC-link dynamics are modelled in Test 1 only (one machine per link); leave it out in Test 2",
+            ));
         }
+        if self.control.field_weakening {
+            return Err(config_err(
+                "control.field_weakening",
+                "field weakening is modelled in Test 1 only; must be false in Test 2",
+            ));
+        }
+        self.integrator.validate(self.control.control_period_s)?;
         if self.control.controller != ControllerKind::Dtc {
             return Err(config_err("control.controller", "Test 2 supports only `dtc`"));
         }
         self.vehicle.validate()?;
         self.observer.validate()?;
+        self.speed_observer.validate()?;
         let s = &self.scenario;
         positive("scenario.t_end_s", s.t_end_s)?;
         if s.t_end_s > 1000.0 {

@@ -1,6 +1,6 @@
 //! Test 2 metrics (`metrics.json`, spec vehicle §6.5) and their accumulators.
 
-use super::swing::{SWING_DT_S, SWING_T0_S, SwingAcc};
+use super::swing::{SWING_DT_S, SWING_T0_S, SwingAcc, TREF_STEP_NS, torque_ref_line};
 use crate::config::SpeedSource;
 use crate::metrics::Stats;
 use dtc::pair::MasterRule;
@@ -31,6 +31,18 @@ pub struct StraightMetrics {
     /// Decision 10, the lightly damped wheel mode at road speed) would show here; ≤ 1 N·m with the
     /// encoder in Test 2-HS.
     pub torque_ref_std_nm: [f64; 2],
+    /// Dominant frequency of T* per inverter [Hz]: the largest line of its spectrum on the
+    /// speed-loop grid (100 µs), 1/T_w … 500 Hz, after removing the window's trend
+    /// ([`super::swing::dominant_line`]).
+    pub torque_ref_peak_hz: [f64; 2],
+    /// Share of T*'s (detrended) variance in that line and its two neighbouring bins [-]: ≈ 1 for a
+    /// limit cycle, ≪ 1 for a broadband T* (no limit cycle, vehicle Decision 10).
+    pub torque_ref_peak_fraction: [f64; 2],
+    /// The DTC's sector rate 6 f_e = 6 p G v̄_x/(2π R_w) at the window's mean speed [Hz]: six
+    /// sector changes per electrical revolution put a torque ripple, and so a forced line in T*, at
+    /// this frequency (≈ 19.5 Hz at 2 m/s) — a line that follows the speed, unlike a loop's limit
+    /// cycle.
+    pub sector_rate_hz: f64,
     /// max |v_y| [m/s] (mirror symmetry: < 1e-12).
     pub vy_abs_max_mps: f64,
     /// max |r| [rad/s] (mirror symmetry: < 1e-12).
@@ -290,6 +302,7 @@ pub(super) struct Test2Acc {
     pub straight_err: Stats,
     pub straight_torque: [Stats; 4],
     pub straight_torque_ref: [Stats; 2],
+    pub straight_torque_ref_samples: [Vec<f64>; 2],
     pub straight_vy_max: f64,
     pub straight_r_max: f64,
     pub straight_w: [f64; 2],
@@ -319,6 +332,7 @@ impl Test2Acc {
             straight_err: Stats::default(),
             straight_torque: [Stats::default(); 4],
             straight_torque_ref: [Stats::default(); 2],
+            straight_torque_ref_samples: [Vec::new(), Vec::new()],
             straight_vy_max: 0.0,
             straight_r_max: 0.0,
             straight_w: s.straight_window_s,
@@ -386,6 +400,9 @@ impl Test2Acc {
             }
             for side in 0..2 {
                 self.straight_torque_ref[side].push(s.torque_ref[side]);
+                if s.t_ns.is_multiple_of(TREF_STEP_NS) {
+                    self.straight_torque_ref_samples[side].push(s.torque_ref[side]);
+                }
             }
             self.straight_vy_max = self.straight_vy_max.max(v.vy.abs());
             self.straight_r_max = self.straight_r_max.max(v.r.abs());
@@ -434,11 +451,14 @@ impl Test2Acc {
         }
     }
 
-    /// The straight-window metrics, `None` when the run ends before the window does.
-    pub fn straight(&self) -> Option<StraightMetrics> {
+    /// The straight-window metrics, `None` when the run ends before the window does; `pole_pairs`
+    /// p of the motors.
+    pub fn straight(&self, p: &Params, pole_pairs: f64) -> Option<StraightMetrics> {
         if !reached(self.straight_w[1], self.t_end) {
             return None;
         }
+        let lines: [(f64, f64); 2] =
+            core::array::from_fn(|i| torque_ref_line(&self.straight_torque_ref_samples[i]));
         Some(StraightMetrics {
             t0_s: self.straight_w[0],
             t1_s: self.straight_w[1],
@@ -447,6 +467,10 @@ impl Test2Acc {
             torque_mean_nm: core::array::from_fn(|i| self.straight_torque[i].mean()),
             torque_ref_mean_nm: core::array::from_fn(|i| self.straight_torque_ref[i].mean()),
             torque_ref_std_nm: core::array::from_fn(|i| self.straight_torque_ref[i].std()),
+            torque_ref_peak_hz: lines.map(|l| l.0),
+            torque_ref_peak_fraction: lines.map(|l| l.1),
+            sector_rate_hz: 6.0 * pole_pairs * p.gear_ratio * self.straight_vx.mean()
+                / (2.0 * core::f64::consts::PI * p.wheel_radius_m),
             vy_abs_max_mps: self.straight_vy_max,
             yaw_rate_abs_max_radps: self.straight_r_max,
         })

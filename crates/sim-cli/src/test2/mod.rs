@@ -22,12 +22,14 @@
 //! Rooms: `config` ([`Test2Config`] and its validation), `coupled` (the coupled ODE
 //! [`coupled_rhs`] and its RK4 step), `signals` (the trace schema [`SIGNALS`] and the row builder
 //! [`Test2Row`]), `metrics` ([`Test2Metrics`] and their accumulators), `swing` (the swing-mode
-//! frequency and growth of each pair), `multirate` (the `fast` scheme's vehicle step H with the
+//! frequency and growth of each pair), `drives` (the two drives in f64, or in f32 behind a
+//! [`PairLink`]: `control.precision = "f32"` and the processor-in-the-loop target), `multirate` (the `fast` scheme's vehicle step H with the
 //! machines sub-stepped inside, [`crate::integrator`]), `sim` ([`Test2Sim`]: the control step and
 //! its recorder).
 
 mod config;
 mod coupled;
+mod drives;
 mod metrics;
 mod multirate;
 mod signals;
@@ -35,10 +37,11 @@ mod sim;
 mod swing;
 
 pub use config::{
-    InitialMaster, TEST2_SPEED_FILTER_TAU_S, Test2Config, Test2Output, Test2Scenario, Variant, load_config,
-    speed_loop_inertia_kgm2,
+    InitialMaster, SpeedObserverConfig, SpeedObserverKind, TEST2_SPEED_FILTER_TAU_S, Test2Config,
+    Test2Output, Test2Scenario, Variant, load_config, speed_loop_inertia_kgm2,
 };
 pub use coupled::{CoupledState, MotorElectrical, coupled_rhs, coupled_rhs_with};
+pub use drives::{HostPairF32, PairLink, pair_init, pair_sample, pair_settings};
 pub use metrics::{
     EnergyMetrics, InverterMetrics, LaunchMetrics, StraightMetrics, Test2Metrics, TurnMetrics,
 };

@@ -22,7 +22,7 @@
 //! the balance residual stays below 10⁻⁶ of E_dc (measured in `tests/integrator.rs`).
 
 use super::coupled::MotorElectrical;
-use pmsm::{AlphaBeta, Dq, Machine, OdeState};
+use pmsm::{AlphaBeta, Dq, Machine, OdeState, PwmDuties};
 use vehicle::{Diagnostics, Params, RhsContext, State};
 
 /// One machine's electrical state over one control period of the multirate scheme, local to the
@@ -112,32 +112,90 @@ pub(super) fn motors_period(
     n_sub: u32,
     h: f64,
 ) {
-    let pp = m.motor.p();
     for i in 0..4 {
-        let x = &mut motors[i];
         let v0 = m.period_voltage(v_side[i / 2], sc[i]);
-        let (w0, a) = (w.start.wheel_speed[i], w.accel[i]);
-        let f = |t: f64, s: &Local| {
-            let speed_mech = p.motor_speed_mech(w0 + a * (tau0 + t));
-            let v = pmsm::rotate_back(v0, pp * s.dtheta);
-            let cur = m.current_dq(s.psi);
-            Local {
-                psi: m.flux_derivative(s.psi, v, pp * speed_mech),
-                dtheta: speed_mech,
-                elec: m.dc_link_power_w(v, cur),
-                copper: m.copper_loss_w(cur),
-                torque_int: m.torque(s.psi),
-            }
-        };
-        let mut l = Local { psi: x.psi, ..Local::default() };
+        let mut l = Local { psi: motors[i].psi, ..Local::default() };
         for j in 0..n_sub {
-            l = pmsm::rk4_step(&l, j as f64 * h, h, f);
+            l = machine_step(m, p, w, i, v0, tau0, &l, j as f64 * h, h);
         }
-        x.psi = l.psi;
-        x.theta_mech += l.dtheta;
-        x.elec_energy_j += l.elec;
-        x.copper_energy_j += l.copper;
-        w.torque_int[i] += l.torque_int;
+        close_machine(&mut motors[i], w, i, &l);
     }
     w.periods += 1;
+}
+
+/// As [`motors_period`] under centre-aligned PWM: `pwm` = (the duty cycles of inverters A and B,
+/// T_s [s], V_dc [V]). Each machine's sub-steps are cut at its inverter's switching instants and
+/// every constant-state segment is one RK4 step (motor-control §7.4(3)): the machines of the
+/// window are integrated separately, so only their own inverter's edges cut them.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn motors_period_pwm(
+    m: &Machine,
+    p: &Params,
+    motors: &mut [MotorElectrical; 4],
+    w: &mut Window,
+    sc: &[(f64, f64); 4],
+    pwm: (&[PwmDuties; 2], f64, f64),
+    tau0: f64,
+    n_sub: u32,
+    h: f64,
+) {
+    let (d, ts, v_dc) = pwm;
+    for i in 0..4 {
+        let mut l = Local { psi: motors[i].psi, ..Local::default() };
+        for j in 0..n_sub {
+            let t0 = j as f64 * h;
+            let mut segs = d[i / 2].segments(ts, t0, h).peekable();
+            while let Some(seg) = segs.next() {
+                let v0 = m.period_voltage(seg.state.voltage(v_dc), sc[i]);
+                // An uncut sub-step is one step of h itself (not (τ₀ + h) − τ₀, which can round).
+                let (t, len) =
+                    if seg.start == t0 && segs.peek().is_none() { (t0, h) } else { (seg.start, seg.len) };
+                l = machine_step(m, p, w, i, v0, tau0, &l, t, len);
+            }
+        }
+        close_machine(&mut motors[i], w, i, &l);
+    }
+    w.periods += 1;
+}
+
+/// One RK4 step of machine `i` over [t, t + h] [s since the period start] with the rotor-frame
+/// voltage `v0` of the sample angle held (rotated back by the angle travelled).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn machine_step(
+    m: &Machine,
+    p: &Params,
+    w: &Window,
+    i: usize,
+    v0: Dq<f64>,
+    tau0: f64,
+    l: &Local,
+    t: f64,
+    h: f64,
+) -> Local {
+    let pp = m.motor.p();
+    let (w0, a) = (w.start.wheel_speed[i], w.accel[i]);
+    let f = |t: f64, s: &Local| {
+        let speed_mech = p.motor_speed_mech(w0 + a * (tau0 + t));
+        let v = pmsm::rotate_back(v0, pp * s.dtheta);
+        let cur = m.current_dq(s.psi);
+        Local {
+            psi: m.flux_derivative(s.psi, v, pp * speed_mech),
+            dtheta: speed_mech,
+            elec: m.dc_link_power_w(v, cur),
+            copper: m.copper_loss_w(cur),
+            torque_int: m.torque(s.psi),
+        }
+    };
+    pmsm::rk4_step(l, t, h, f)
+}
+
+/// Writes machine `i`'s period (local increments `l`) back to its state and the window.
+#[inline(always)]
+fn close_machine(x: &mut MotorElectrical, w: &mut Window, i: usize, l: &Local) {
+    x.psi = l.psi;
+    x.theta_mech += l.dtheta;
+    x.elec_energy_j += l.elec;
+    x.copper_energy_j += l.copper;
+    w.torque_int[i] += l.torque_int;
 }

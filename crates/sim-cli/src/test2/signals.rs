@@ -10,7 +10,7 @@ use super::coupled::CoupledState;
 use crate::trace::{RowCursor, Signal, TraceRow, concat_signals};
 use crate::trace_row;
 use dtc::pair::{self, PairOutput};
-use pmsm::AlphaBeta;
+use pmsm::{AlphaBeta, PwmDuties};
 use vehicle::{Diagnostics, Params};
 
 trace_row! {
@@ -167,6 +167,9 @@ pub(super) struct Sample<'a> {
     pub i_ab: &'a [AlphaBeta<f64>; 4],
     /// Stator fluxes ψ_αβ [Wb].
     pub psi_ab: &'a [AlphaBeta<f64>; 4],
+    /// External PWM duty cycles of inverters A and B over the period, if any (their legs' columns
+    /// then hold the duties and i_dc its period average, as Test 1's `ann-pwm` rows).
+    pub duties: Option<&'a [PwmDuties; 2]>,
 }
 
 impl Sample<'_> {
@@ -205,14 +208,18 @@ impl Sample<'_> {
             let o = &self.outs[side];
             let s = o.switch;
             let i_sum = (self.i_ab[2 * side] + self.i_ab[2 * side + 1]).to_abc();
+            let (legs, i_dc) = match self.duties {
+                None => ([s.a() as u8 as f64, s.b() as u8 as f64, s.c() as u8 as f64], s.dc_current(i_sum)),
+                Some(d) => (d[side].0, d[side].average_dc_current(i_sum)),
+            };
             InverterRow {
                 master: (2 * side + o.master + 1) as f64,
                 torque_ref_nm: o.torque_ref,
                 flux_ref_wb: o.flux_ref,
-                s_a: s.a() as u8 as f64,
-                s_b: s.b() as u8 as f64,
-                s_c: s.c() as u8 as f64,
-                i_dc_a: s.dc_current(i_sum),
+                s_a: legs[0],
+                s_b: legs[1],
+                s_c: legs[2],
+                i_dc_a: i_dc,
             }
         };
         Test2Row {

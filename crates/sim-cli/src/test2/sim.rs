@@ -1,20 +1,19 @@
 //! The Test 2 simulation: construction, the control step (vehicle §7: sample → controllers →
 //! hold → N_sub RK4 sub-steps) and the recorder (trace row and metric accumulators).
 
-use super::config::{InitialMaster, Test2Config};
+use super::config::Test2Config;
 use super::coupled::{CoupledState, MotorElectrical, coupled_derivative, coupled_rhs_with, rk4_coupled};
+use super::drives::{Drives, PairLink};
 use super::metrics::{EnergyMetrics, InverterMetrics, StepSample, Test2Acc, Test2Metrics};
-use super::multirate::{Window, motors_period};
+use super::multirate::{Window, motors_period, motors_period_pwm};
 use super::signals::{N_COLS, SIGNALS, Sample};
 use super::swing;
-use crate::config::SpeedSource;
-use crate::error::{EngineError, Result, config_err};
+use crate::error::{EngineError, Result};
 use crate::integrator::Scheme;
 use crate::trace::Trace;
-use dtc::DriveSettings;
-use dtc::pair::{PairDrive, PairInputs, PairOutput, PairSettings, PairSpeedSource};
+use dtc::pair::{PairDrive, PairInputs, PairOutput};
 use pmsm::math::{Real, wrap_2pi};
-use pmsm::{AlphaBeta, Dq, Machine, MechParams};
+use pmsm::{AlphaBeta, Dq, Machine, MechParams, PwmDuties};
 use vehicle::{Params, RhsContext, Scenario};
 
 /// A Test 2 simulation that can be stepped or run to the end.
@@ -29,7 +28,7 @@ pub struct Test2Sim {
     ctx: RhsContext,
     x: CoupledState,
     start: CoupledState,
-    drives: [PairDrive<f64>; 2],
+    drives: Drives,
     k: u64,
     n_end: u64,
     ts: f64,
@@ -67,15 +66,16 @@ pub(crate) struct Pending2 {
     pub(crate) sc: [(f64, f64); 4],
 }
 
-/// Index of the front motor of inverter `side` (0 = A, 1 = B) in wheel order.
-#[inline]
-const fn front_of(side: usize) -> usize {
-    2 * side
-}
-
 impl Test2Sim {
-    /// Validates the config and builds the simulation at t = 0.
+    /// Validates the config and builds the simulation at t = 0 (controllers in the config's
+    /// `control.precision`).
     pub fn new(cfg: Test2Config) -> Result<Self> {
+        Self::with_link(cfg, None)
+    }
+
+    /// As [`Self::new`] with the two drives' decisions taken from `link` (f32 controllers on the
+    /// host or on a target, [`super::drives`]) when it is `Some`.
+    pub fn with_link(cfg: Test2Config, link: Option<Box<dyn PairLink>>) -> Result<Self> {
         cfg.validate()?;
         let p = cfg.vehicle;
         let sc = cfg.scenario.vehicle_scenario();
@@ -90,8 +90,6 @@ impl Test2Sim {
         let c = &cfg.control;
         let ts = c.control_period_s;
         let step_ns = (ts * 1e9).round() as u64;
-        let ms = c.model_scale;
-        let model = cfg.motor.scaled(ms.rs, ms.ld, ms.lq, ms.flux_pm);
         let v0 = sc.initial_state(&p);
         let x = CoupledState {
             motors: [MotorElectrical {
@@ -100,56 +98,22 @@ impl Test2Sim {
             }; 4],
             vehicle: v0,
         };
-        let mut mras = cfg.observer.params(&model, ts, 0.0);
         let s = &cfg.scenario;
-        let drive = DriveSettings {
-            flux_cap_v_dc: c.flux_cap.then_some(cfg.inverter.v_dc_v),
-            ..DriveSettings::from_motor(&model, ts, c.speed_divider, c.flux_estimator, c.smc)
+        let drives = match link {
+            None => Drives::new(&cfg)?,
+            Some(link) => Drives::with_link(&cfg, link),
         };
-        let mut drives = Vec::with_capacity(2);
-        for side in 0..2 {
-            let w0 = p.motor_speed_mech(v0.wheel_speed[front_of(side)]);
-            mras.speed_elec0 = model.p() * w0;
-            let set = PairSettings {
-                drive,
-                flux_band_wb: c.flux_band_wb,
-                torque_band_nm: c.torque_band_nm,
-                zero_vector: c.zero_vector,
-                mras,
-                speed_source: match c.speed_source {
-                    SpeedSource::Mras => PairSpeedSource::Mras,
-                    SpeedSource::Encoder => PairSpeedSource::Encoder,
-                },
-                rule: s.master_selection,
-                angle_hysteresis_rad: s.master_hysteresis_deg.to_radians(),
-                speed_hysteresis_rad_s: s.master_speed_hysteresis_rad_s,
-                torque_hysteresis_nm: s.master_torque_hysteresis_nm,
-                selection_filter_tau_s: s.master_filter_tau_s,
-                dwell_steps: (s.master_dwell_s / ts).round() as u64,
-                initial_master: match s.initial_master {
-                    InitialMaster::Front => 0,
-                    InitialMaster::Rear => 1,
-                },
-                v_dc_v: cfg.inverter.v_dc_v,
-                delay_one_sample: c.delay_one_sample,
-            };
-            let mut d = PairDrive::new(set)?;
-            if sc.initial_speed_mps != 0.0 && s.preset_speed_loop {
-                let t = vehicle::resistance::steady_wheel_torques(&p, sc.initial_speed_mps);
-                let wheel = 2 * side + set.initial_master;
-                d.preset_speed_loop(w0, t[wheel] / g);
-            }
-            drives.push(d);
-        }
-        let drives: [PairDrive<f64>; 2] =
-            drives.try_into().map_err(|_| config_err("control", "two drives"))?;
         let n_end = sc.steps(step_ns);
         let n_sec = (cfg.scenario.t_end_s.ceil() as usize).max(1);
         Ok(Self {
             p,
             sc,
             machine,
-            ctx: RhsContext::new(&p, &[0.0; 4]),
+            ctx: {
+                let mut ctx = RhsContext::new(&p, &[0.0; 4]);
+                ctx.set_kernels(cfg.integrator.kernels());
+                ctx
+            },
             x,
             start: x,
             drives,
@@ -197,9 +161,15 @@ impl Test2Sim {
     pub fn state(&self) -> &CoupledState {
         &self.x
     }
-    /// The master–slave drive of inverter `side` (0 = A, right: M1, M2; 1 = B, left: M3, M4).
+    /// The f64 master–slave drive of inverter `side` (0 = A, right: M1, M2; 1 = B, left: M3,
+    /// M4); `None` when the controllers run in f32 (`control.precision`).
     pub fn drive(&self, side: usize) -> Option<&PairDrive<f64>> {
-        self.drives.get(side)
+        self.drives.f64_drive(side)
+    }
+
+    /// Master of inverter `side` (0 or 1 within the pair).
+    pub fn master(&self, side: usize) -> usize {
+        self.drives.master(side)
     }
 
     /// Overrides the steering angle δ [rad] from the next step on (`None`: back to the timeline).
@@ -216,25 +186,28 @@ impl Test2Sim {
     pub fn trace(&self) -> &Trace {
         &self.trace
     }
-    /// The two drives (A, B).
-    pub fn drives(&self) -> &[PairDrive<f64>; 2] {
-        &self.drives
-    }
-
     /// Stops recording the trace (no row kept or hashed, the digest reads `""`); call before the
     /// first step.
     pub fn set_trace_off(&mut self) {
         self.trace = Trace::disabled(SIGNALS.to_vec());
     }
 
+    /// Runs both drives' switching selectors (`true`, the default) or skips them (`false`: for
+    /// external control that replaces every switching decision; the speed loops, MTPA,
+    /// estimators, MRAS and master selection still run, and the reported built-in decision is the
+    /// last applied one).
+    pub fn set_builtin_selector(&mut self, on: bool) {
+        self.drives.set_selector_enabled(on);
+    }
+
     /// Advances one control period (vehicle §7: sample → controllers → hold → N_sub RK4 sub-steps).
     pub fn step(&mut self) -> Result<()> {
-        let p = self.control();
+        let p = self.control()?;
         self.actuate(p, None)
     }
 
     /// First half of a control step: timeline, sampling and both drives' decisions at t_k.
-    pub(crate) fn control(&mut self) -> Pending2 {
+    pub(crate) fn control(&mut self) -> Result<Pending2> {
         let k = self.k;
         let t = k as f64 * self.ts;
         let (p, m) = (&self.p, &self.machine);
@@ -270,38 +243,61 @@ impl Test2Sim {
             speed[i] = p.motor_speed_mech(wheel_now[i]);
         }
         // 3. Both master–slave drives (motor-control §2.3, §3.7).
-        let mut outs = [PairOutput::default(); 2];
-        for side in 0..2 {
+        let inp = |side: usize| {
             let (a, b) = (2 * side, 2 * side + 1);
-            let inp = PairInputs {
+            PairInputs {
                 i_ab: [i_ab[a], i_ab[b]],
                 theta_elec: [theta_e[a], theta_e[b]],
                 speed_mech: [speed[a], speed[b]],
                 speed_ref: motor_ref[side],
                 accel_ref: 0.0,
-            };
-            outs[side] = self.drives[side].update(&inp);
-        }
-        Pending2 { k, t, delta, v_ref, motor_ref, i_ab, psi_ab, outs, fast, tau0, sc }
+            }
+        };
+        let outs = self.drives.update(&[inp(0), inp(1)])?;
+        Ok(Pending2 { k, t, delta, v_ref, motor_ref, i_ab, psi_ab, outs, fast, tau0, sc })
     }
 
-    /// Second half of a control step: the drives' decisions, or `actions` (one switch state per
-    /// inverter, [`crate::external`]) in their place, held over N_sub RK4 sub-steps; records.
-    pub(crate) fn actuate(&mut self, pend: Pending2, actions: Option<[pmsm::SwitchState; 2]>) -> Result<()> {
+    /// Second half of a control step: the drives' decisions, or `actions` (one switch state or
+    /// three PWM duty cycles per inverter, [`crate::external`]) in their place, held over N_sub
+    /// RK4 sub-steps (PWM: each sub-step cut at both inverters' switching instants); records.
+    pub(crate) fn actuate(
+        &mut self,
+        pend: Pending2,
+        actions: Option<crate::external::Action2>,
+    ) -> Result<()> {
+        use crate::external::Action2;
         let Pending2 { k, t, delta, motor_ref, i_ab, psi_ab, mut outs, fast, tau0, sc, .. } = pend;
-        if let Some(a) = actions {
-            for side in 0..2 {
-                outs[side].switch = self.drives[side].override_switch(a[side], outs[side].switch);
+        let v_dc = self.cfg.inverter.v_dc_v;
+        let duties = match actions {
+            Some(Action2::Switch(a)) => {
+                for side in 0..2 {
+                    outs[side].switch = self.drives.override_switch(side, a[side], outs[side].switch)?;
+                }
+                None
             }
-        }
+            Some(Action2::Duties(d)) => {
+                let d = [PwmDuties(d[0]), PwmDuties(d[1])];
+                for (side, d) in d.iter().enumerate() {
+                    self.drives.override_voltage(side, d.average_voltage(v_dc))?;
+                }
+                Some(d)
+            }
+            None => None,
+        };
         let (p, m) = (&self.p, &self.machine);
-        let v_side = [self.drives[0].voltage(), self.drives[1].voltage()];
+        let v_side = [self.drives.voltage(0, v_dc), self.drives.voltage(1, v_dc)];
         let (start, diag, te) = if fast {
             // 4'. The machines' period inside the vehicle step; the vehicle at the step's end.
             let start = CoupledState { motors: self.x.motors, vehicle: self.window.sample_state(tau0) };
             let te: [f64; 4] = core::array::from_fn(|i| m.torque(start.motors[i].psi));
             let (n, h) = (self.n_sub, self.h);
-            motors_period(m, p, &mut self.x.motors, &mut self.window, &sc, &v_side, tau0, n, h);
+            match duties {
+                None => motors_period(m, p, &mut self.x.motors, &mut self.window, &sc, &v_side, tau0, n, h),
+                Some(d) => {
+                    let pwm = (&d, self.ts, v_dc);
+                    motors_period_pwm(m, p, &mut self.x.motors, &mut self.window, &sc, pwm, tau0, n, h)
+                }
+            }
             let diag = self.window.diag;
             if self.window.periods >= self.cfg.integrator.vehicle_periods || k + 1 >= self.n_end {
                 self.x.vehicle = self.window.close(p, &self.ctx, self.ts);
@@ -310,18 +306,36 @@ impl Test2Sim {
             (start, diag, te)
         } else {
             self.ctx.set_steering(&vehicle::steering::wheel_angles_for(p, delta));
-            // 4. N_sub RK4 sub-steps of the whole coupled state, inputs held (Decision 6); the
-            //    first stage's diagnostics and torques are those of the sampled state.
             let start = self.x;
             let ctx = &self.ctx;
-            let (k1, diag, te) = coupled_rhs_with(m, ctx, &start, &v_side);
-            let mut x = rk4_coupled(m, ctx, &start, &k1, self.h, &v_side);
-            for _ in 1..self.n_sub {
-                let k1 = coupled_derivative(m, ctx, &x, &v_side);
-                x = rk4_coupled(m, ctx, &x, &k1, self.h, &v_side);
+            match duties {
+                None => {
+                    // 4. N_sub RK4 sub-steps of the whole coupled state, inputs held (Decision 6);
+                    //    the first stage's diagnostics and torques are those of the sampled state.
+                    let (k1, diag, te) = coupled_rhs_with(m, ctx, &start, &v_side);
+                    let mut x = rk4_coupled(m, ctx, &start, &k1, self.h, &v_side);
+                    for _ in 1..self.n_sub {
+                        let k1 = coupled_derivative(m, ctx, &x, &v_side);
+                        x = rk4_coupled(m, ctx, &x, &k1, self.h, &v_side);
+                    }
+                    self.x = x;
+                    (start, diag, te)
+                }
+                Some(d) => {
+                    // 4. PWM: every sub-step cut at the switching instants of both inverters, one
+                    //    RK4 step per constant-voltage segment (motor-control §7.4(3)); the first
+                    //    stage of the first segment is the logged one, as above.
+                    let mut first = None;
+                    let mut x = start;
+                    for j in 0..self.n_sub {
+                        let tau0 = j as f64 * self.h;
+                        x = pwm_substep2(m, ctx, &x, &d, v_dc, tau0, self.h, self.ts, &mut first);
+                    }
+                    let (diag, te) = first.expect("a sub-step has a segment");
+                    self.x = x;
+                    (start, diag, te)
+                }
             }
-            self.x = x;
-            (start, diag, te)
         };
         let sample = Sample {
             t,
@@ -333,6 +347,7 @@ impl Test2Sim {
             outs: &outs,
             i_ab: &i_ab,
             psi_ab: &psi_ab,
+            duties: duties.as_ref(),
         };
         self.record(k, &sample);
         self.k += 1;
@@ -413,7 +428,6 @@ impl Test2Sim {
     pub fn metrics(&self) -> Test2Metrics {
         let e = self.energy();
         let inverter = |side: usize| {
-            let d = &self.drives[side];
             let sigma: Vec<f64> =
                 self.acc.diff_per_second[side].iter().filter(|s| s.count() > 0).map(|s| s.std()).collect();
             let (swing_frequency_hz, swing_rms_rad_s) = self.acc.swing[side].spectrum_peak();
@@ -422,8 +436,8 @@ impl Test2Sim {
             let dc = |s: &CoupledState| s.motors[a].elec_energy_j + s.motors[b].elec_energy_j;
             InverterMetrics {
                 side: if side == 0 { "right" } else { "left" },
-                master_switches: d.master_switches(),
-                master_final: 2 * side + d.master() + 1,
+                master_switches: self.drives.master_switches(side),
+                master_final: 2 * side + self.drives.master(side) + 1,
                 slave_speed_diff_max_rad_s: self.acc.diff_max[side],
                 slave_speed_diff_max_after_1s_rad_s: self.acc.diff_max_after_1s[side],
                 swing_growth_rate_per_s: swing::growth_rate_per_s(&sigma),
@@ -442,7 +456,7 @@ impl Test2Sim {
             t_end_s: self.cfg.scenario.t_end_s,
             steps: self.k,
             trace_sha256: self.trace.digest(),
-            straight: self.acc.straight(),
+            straight: self.acc.straight(&self.p, self.machine.motor.p()),
             turns: [self.acc.turns[0].summary(&self.p), self.acc.turns[1].summary(&self.p)],
             launch: self.acc.launch(),
             friction_utilisation_max: self.acc.rho_max,
@@ -459,6 +473,56 @@ impl Test2Sim {
         let m = self.metrics();
         (m, self.trace)
     }
+}
+
+/// One coupled sub-step [τ₀, τ₀ + h] [s since the period start] under the PWM legs of both
+/// inverters: cut at every switching instant of either inside it, one RK4 step per segment with
+/// the legs held at their state at the segment's midpoint (the integration of `ann-pwm`,
+/// motor-control §7.4(3), extended to two inverters). The first stage of the period's first
+/// segment (`first` still `None`) is evaluated with its diagnostics and torques, stored in `first`.
+#[allow(clippy::too_many_arguments)]
+fn pwm_substep2(
+    m: &Machine,
+    ctx: &RhsContext,
+    x: &CoupledState,
+    d: &[PwmDuties; 2],
+    v_dc: f64,
+    tau0: f64,
+    h: f64,
+    ts: f64,
+    first: &mut Option<(vehicle::Diagnostics, [f64; 4])>,
+) -> CoupledState {
+    let tau1 = tau0 + h;
+    let mut cuts = [tau1; 13];
+    let mut n = 0;
+    for e in d[0].edges(ts).into_iter().chain(d[1].edges(ts)) {
+        if e > tau0 && e < tau1 {
+            cuts[n] = e;
+            n += 1;
+        }
+    }
+    // Equal values under `total_cmp` have equal bits: the unstable sort is deterministic.
+    cuts[..n].sort_unstable_by(|a, b| a.total_cmp(b));
+    let mut x = *x;
+    let mut a = tau0;
+    for &b in &cuts[..=n] {
+        if b > a {
+            let mid = 0.5 * (a + b);
+            // An uncut sub-step is one step of h itself (not (τ₀ + h) − τ₀, which can round).
+            let len = if n == 0 { h } else { b - a };
+            let v = [d[0].state_at(mid, ts).voltage(v_dc), d[1].state_at(mid, ts).voltage(v_dc)];
+            let k1 = if first.is_none() {
+                let (k1, diag, te) = coupled_rhs_with(m, ctx, &x, &v);
+                *first = Some((diag, te));
+                k1
+            } else {
+                coupled_derivative(m, ctx, &x, &v)
+            };
+            x = rk4_coupled(m, ctx, &x, &k1, len, &v);
+        }
+        a = b;
+    }
+    x
 }
 
 /// Runs Test 2 to the end.
@@ -488,5 +552,46 @@ impl crate::stepper::Stepper for Test2Sim {
     }
     fn metrics_so_far(&self) -> Test2Metrics {
         self.metrics()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A PWM sub-step of the coupled scheme is cut at both inverters' edges: inverter A at
+    /// d = [0.5, 0.5, 0] (legs a, b high on [T_s/4, 3T_s/4)), B at d = [0.2, 0, 0] (leg a high on
+    /// [0.4 T_s, 0.6 T_s)) give the RK4 steps over [0, 0.25, 0.4, 0.6, 0.75, 1] T_s with the legs
+    /// held in between.
+    #[test]
+    fn pwm_substep2_cuts_at_the_switching_instants_of_both_inverters() {
+        let sim = Test2Sim::new(super::super::load_config("", &[]).unwrap()).unwrap();
+        let (m, ctx, ts, vdc) = (sim.machine, sim.ctx, sim.ts, sim.cfg.inverter.v_dc_v);
+        let mut x0 = sim.x;
+        for (i, e) in x0.motors.iter_mut().enumerate() {
+            e.psi = Dq::new(0.08 + 0.001 * i as f64, 0.02);
+            e.theta_mech = 0.3 * i as f64;
+        }
+        let d = [PwmDuties([0.5, 0.5, 0.0]), PwmDuties([0.2, 0.0, 0.0])];
+        let got = pwm_substep2(&m, &ctx, &x0, &d, vdc, 0.0, ts, ts, &mut None);
+        let cuts = [0.0, 0.25, 0.4, 0.6, 0.75, 1.0];
+        let states = [[0, 0], [0b110, 0], [0b110, 0b100], [0b110, 0], [0, 0]];
+        let mut want = x0;
+        for j in 0..5 {
+            let v = states[j].map(|s| pmsm::SwitchState(s).voltage(vdc));
+            let k1 = coupled_derivative(&m, &ctx, &want, &v);
+            want = rk4_coupled(&m, &ctx, &want, &k1, cuts[j + 1] * ts - cuts[j] * ts, &v);
+        }
+        for i in 0..4 {
+            let (g, w) = (got.motors[i].psi, want.motors[i].psi);
+            // Equal up to the rounding of the segment lengths (b − a against (c_b − c_a) T_s).
+            assert!((g.d - w.d).abs() < 1e-13 && (g.q - w.q).abs() < 1e-13, "M{}: {g:?} vs {w:?}", i + 1);
+        }
+        assert!((got.vehicle.vx - want.vehicle.vx).abs() < 1e-12);
+        // Not the period-average voltage held over the period.
+        let v = [d[0].average_voltage(vdc), d[1].average_voltage(vdc)];
+        let k1 = coupled_derivative(&m, &ctx, &x0, &v);
+        let avg = rk4_coupled(&m, &ctx, &x0, &k1, ts, &v);
+        assert!((avg.motors[0].psi.q - got.motors[0].psi.q).abs() > 1e-9);
     }
 }

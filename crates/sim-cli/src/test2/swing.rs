@@ -77,6 +77,67 @@ impl SwingAcc {
     }
 }
 
+/// Sampling interval of T* for its spectrum in the straight window [ns] (the speed loop's period
+/// at the default N_ω = 5, T_s = 20 µs; T* only changes on that grid).
+pub(super) const TREF_STEP_NS: u64 = 100_000;
+/// Highest frequency of the T* spectrum [Hz].
+const TREF_F_MAX_HZ: f64 = 500.0;
+
+/// Dominant line of a window's spectrum (vehicle Decision 10, "no limit cycle"): `x` sampled every
+/// `dt` [s] over T_w = n·dt is detrended (its least-squares line removed, so a slow drift is not
+/// read as a tone), and its power P(f_m) = |Σ_n x_n e^{−j2πf_m nΔt}|² is evaluated by the Goertzel
+/// recursion on the grid f_m = m/T_w, m = 1 … min(⌊`f_max`·T_w⌋, n/2 − 1). Returns (f_peak [Hz],
+/// fraction): the bin of largest P, and the share of x's variance in it and its two neighbours,
+/// 2(P_{m−1} + P_m + P_{m+1})/(n² σ²) — ≈ 1 for a sinusoid (a limit cycle), a few
+/// bins' worth for broadband noise. (0, 0) for fewer than 8 samples or σ = 0.
+pub(super) fn dominant_line(x: &[f64], dt: f64, f_max: f64) -> (f64, f64) {
+    let n = x.len();
+    if n < 8 {
+        return (0.0, 0.0);
+    }
+    let nf = n as f64;
+    let (mt, mx) = x.iter().enumerate().fold((0.0, 0.0), |(a, b), (i, v)| (a + i as f64 / nf, b + v / nf));
+    let (sxt, stt) = x.iter().enumerate().fold((0.0, 0.0), |(a, b), (i, v)| {
+        let t = i as f64 - mt;
+        (a + t * (v - mx), b + t * t)
+    });
+    let slope = sxt / stt;
+    let d: Vec<f64> = x.iter().enumerate().map(|(i, v)| v - mx - slope * (i as f64 - mt)).collect();
+    let var = d.iter().map(|v| v * v).sum::<f64>() / nf;
+    if var <= 0.0 {
+        return (0.0, 0.0);
+    }
+    let tw = nf * dt;
+    let m_max = ((f_max * tw).floor() as usize).min(n / 2 - 1);
+    let power: Vec<f64> = (1..=m_max)
+        .map(|m| {
+            let coeff = 2.0 * Real::cos(2.0 * core::f64::consts::PI * m as f64 / nf);
+            let (mut s1, mut s2) = (0.0, 0.0);
+            for &v in &d {
+                let s0 = v + coeff * s1 - s2;
+                s2 = s1;
+                s1 = s0;
+            }
+            s1 * s1 + s2 * s2 - coeff * s1 * s2
+        })
+        .collect();
+    let Some((i, _)) =
+        power.iter().enumerate().fold(None, |best: Option<(usize, f64)>, (i, &p)| match best {
+            Some((_, bp)) if bp >= p => best,
+            _ => Some((i, p)),
+        })
+    else {
+        return (0.0, 0.0);
+    };
+    let band: f64 = power[i.saturating_sub(1)..(i + 2).min(power.len())].iter().sum();
+    ((i + 1) as f64 / tw, 2.0 * band / (nf * nf * var))
+}
+
+/// [`dominant_line`] of T* sampled every [`TREF_STEP_NS`] up to 500 Hz.
+pub(super) fn torque_ref_line(x: &[f64]) -> (f64, f64) {
+    dominant_line(x, TREF_STEP_NS as f64 * 1e-9, TREF_F_MAX_HZ)
+}
+
 /// Relative least-squares slope λ = b/σ̄ [1/s] of the per-second standard deviations `sigma[j]`
 /// over the seconds j ≥ 1 (t_j = j + ½); 0 with fewer than two seconds or σ̄ = 0.
 pub(super) fn growth_rate_per_s(sigma: &[f64]) -> f64 {
@@ -110,5 +171,37 @@ mod tests {
         let g = growth_rate_per_s(&grow);
         assert!(g > 0.01 && g < 0.03, "{g}");
         assert_eq!(growth_rate_per_s(&[1.0; 20]), 0.0);
+    }
+
+    /// A 37 Hz tone on a drift is a line holding nearly all the variance; seeded white noise
+    /// spreads over the 500 bins, with or without a drift.
+    #[test]
+    fn dominant_line_tells_a_tone_from_noise_and_drift() {
+        let dt = 1e-4;
+        let tone: Vec<f64> = (0..10_000)
+            .map(|n| {
+                let t = n as f64 * dt;
+                5.0 + 2.0 * t + 0.3 * Real::sin(2.0 * core::f64::consts::PI * 37.0 * t)
+            })
+            .collect();
+        let (f, frac) = dominant_line(&tone, dt, 500.0);
+        assert_eq!(f, 37.0);
+        assert!(frac > 0.95, "{frac}");
+        // xorshift noise, uniform in [−0.5, 0.5).
+        let mut s = 0x9e37_79b9_7f4a_7c15u64;
+        let noise: Vec<f64> = (0..10_000)
+            .map(|_| {
+                s ^= s << 13;
+                s ^= s >> 7;
+                s ^= s << 17;
+                (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+            })
+            .collect();
+        let (_, frac) = dominant_line(&noise, dt, 500.0);
+        assert!(frac < 0.01, "{frac}");
+        // A drift 100× the noise's σ is removed, not read as a line at 1/T_w.
+        let drift: Vec<f64> = noise.iter().enumerate().map(|(n, v)| v + 30.0 * n as f64 * dt).collect();
+        let (_, frac) = dominant_line(&drift, dt, 500.0);
+        assert!(frac < 0.01, "{frac}");
     }
 }

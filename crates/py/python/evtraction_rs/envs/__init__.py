@@ -16,11 +16,13 @@ Importing this module registers three environments (gymnasium >= 1.0)::
 * ``evtraction/IPMSM-Duty-v0`` — the same bench; ``Box(0, 1, (3,))`` actions: the duty cycles
   of centre-aligned PWM on the three legs (integrated exactly, switching instant by instant).
 * ``evtraction/EV-SharedInverter-v0`` — the Test 2 vehicle (four in-wheel motors, two shared
-  inverters); ``MultiDiscrete([8, 8])`` actions: one switch state per inverter (A: M1+M2, B: M3+M4).
+  inverters); ``MultiDiscrete([8, 8])`` actions: one switch state per inverter (A: M1+M2, B: M3+M4);
+  with ``action_type="duty"``, ``Box(0, 1, (2, 3))``: each inverter's three PWM duty cycles.
 
 The built-in speed loop, MTPA, flux estimator and MRAS keep running: the agent replaces the
 switching layer and can read the references T*, ψ* they make (entries ``torque_ref``,
-``flux_ref``), or ignore them. ``env.unwrapped.raw()`` gives the unnormalised observation in SI
+``flux_ref``), or ignore them. ``builtin_selector=False`` skips the built-in switching selector
+(its decision is replaced anyway): the same episode at a lower cost. ``env.unwrapped.raw()`` gives the unnormalised observation in SI
 units (true and estimated flux and torque, the sector, the built-in decision, ...).
 
 Conventions (those of gym-electric-motor where sensible):
@@ -46,7 +48,8 @@ Test 1 environments default to ``config={"control": {"controller": "dtc", "speed
 "encoder"}}`` (the built-in references of the conventional DTC on the encoder); a ``config`` of
 one's own replaces that. Any config field of ``run("test1")`` / ``run("test2")`` can be passed as keyword (``control=
 {"n_sub": 2}``, ...). ``VectorEnv(id, num_envs=N)`` steps N environments in one call without the
-GIL (``threads=2`` splits them over two worker threads; results do not depend on it).
+GIL, writing the results straight into numpy arrays (``threads=2`` splits them over two worker
+threads, ``threads=0`` chooses; results do not depend on it).
 """
 
 from __future__ import annotations
@@ -82,6 +85,7 @@ _SETTINGS = (
     "current_limit_a",
     "speed_limit_rad_s",
     "trace",
+    "builtin_selector",
 )
 
 
@@ -102,7 +106,9 @@ class _Env(gym.Env):
         self._init = (config, render_mode, dict(kwargs))
         if config is None:
             config = self._default_config()
-        settings, overrides = _split(dict(kwargs))
+        kwargs = dict(kwargs)
+        self._kind = self._kind_of(kwargs)
+        settings, overrides = _split(kwargs)
         self._core = EnvCore(self._kind, config, settings, **overrides)
         self.render_mode = render_mode
         self.obs_names = tuple(self._core.obs_names)
@@ -110,10 +116,21 @@ class _Env(gym.Env):
         self.limits = self._core.limits()
         n = len(self.obs_names)
         self.observation_space = spaces.Box(-1.0, 1.0, (n,), np.float32)
-        self.action_space = self._action_space()
+        self.action_space = self._action_space_of(self._kind)
 
-    def _action_space(self) -> spaces.Space:
-        raise NotImplementedError
+    @classmethod
+    def _kind_of(cls, kwargs: dict[str, Any]) -> str:
+        """The native kind; removes the keywords that choose it from ``kwargs``."""
+        return cls._kind
+
+    @staticmethod
+    def _action_space_of(kind: str) -> spaces.Space:
+        return {
+            "dtc": lambda: spaces.Discrete(8),
+            "duty": lambda: spaces.Box(0.0, 1.0, (3,), np.float32),
+            "ev": lambda: spaces.MultiDiscrete([8, 8]),
+            "ev-duty": lambda: spaces.Box(0.0, 1.0, (2, 3), np.float32),
+        }[kind]()
 
     @staticmethod
     def _default_config() -> dict:
@@ -199,17 +216,11 @@ class IPMSMDTCEnv(_Env):
 
     _kind = "dtc"
 
-    def _action_space(self):
-        return spaces.Discrete(8)
-
 
 class IPMSMDutyEnv(_Env):
     """``evtraction/IPMSM-Duty-v0``: Test 1's bench, ``Box(0, 1, (3,))`` PWM duty cycles."""
 
     _kind = "duty"
-
-    def _action_space(self):
-        return spaces.Box(0.0, 1.0, (3,), np.float32)
 
     def step(self, action):
         a = np.asarray(action, dtype=np.float32)
@@ -218,20 +229,28 @@ class IPMSMDutyEnv(_Env):
 
 
 class EVSharedInverterEnv(_Env):
-    """``evtraction/EV-SharedInverter-v0``: the Test 2 vehicle, ``MultiDiscrete([8, 8])``."""
+    """``evtraction/EV-SharedInverter-v0``: the Test 2 vehicle. ``action_type="switch"``
+    (default): ``MultiDiscrete([8, 8])``, one switch state per inverter; ``action_type="duty"``:
+    ``Box(0, 1, (2, 3))``, the duty cycles [d_a, d_b, d_c] of each inverter's centre-aligned PWM
+    (row 0: inverter A, M1 + M2; row 1: inverter B, M3 + M4), integrated exactly over the switching
+    instants of both inverters."""
 
     _kind = "ev"
+
+    @classmethod
+    def _kind_of(cls, kwargs: dict[str, Any]) -> str:
+        t = kwargs.pop("action_type", "switch")
+        if t not in ("switch", "duty"):
+            raise ValueError(f"action_type must be 'switch' or 'duty' (got {t!r})")
+        return "ev" if t == "switch" else "ev-duty"
 
     @staticmethod
     def _default_config() -> dict:
         return {}
 
-    def _action_space(self):
-        return spaces.MultiDiscrete([8, 8])
-
     def step(self, action):
-        a = np.asarray(action, dtype=np.int64)
-        obs, reward, terminated, truncated = self._core.step(a)
+        dtype = np.int64 if self._kind == "ev" else np.float32
+        obs, reward, terminated, truncated = self._core.step(np.asarray(action, dtype=dtype))
         return obs, reward, terminated, truncated, {}
 
 
@@ -263,16 +282,16 @@ class VectorEnv(gym.vector.VectorEnv):
         cls = _IDS.get(id)
         if cls is None:
             raise ValueError(f"unknown environment id {id!r} (one of {sorted(_IDS)})")
-        settings, overrides = _split(dict(kwargs))
-        self._kind = cls._kind
+        kwargs = dict(kwargs)
+        self._kind = cls._kind_of(kwargs)
+        settings, overrides = _split(kwargs)
         if config is None:
             config = cls._default_config()
-        self._core = VecEnvCore(cls._kind, num_envs, threads, config, settings, **overrides)
+        self._core = VecEnvCore(self._kind, num_envs, threads, config, settings, **overrides)
         self.num_envs = num_envs
-        single = cls.__new__(cls)
         n = self._core.obs_len
         self.single_observation_space = spaces.Box(-1.0, 1.0, (n,), np.float32)
-        self.single_action_space = single._action_space()
+        self.single_action_space = cls._action_space_of(self._kind)
         self.observation_space = batch_space(self.single_observation_space, num_envs)
         self.action_space = batch_space(self.single_action_space, num_envs)
         self.render_mode = None
@@ -294,7 +313,7 @@ class VectorEnv(gym.vector.VectorEnv):
         return self._core.reset(engine), {}
 
     def step(self, actions):
-        dtype = np.float64 if self._kind == "duty" else np.int64
+        dtype = np.float64 if self._kind in ("duty", "ev-duty") else np.int64
         obs, reward, terminated, truncated = self._core.step(np.asarray(actions, dtype=dtype))
         return obs, reward, terminated, truncated, {}
 
