@@ -31,19 +31,25 @@ OUT=$(mktemp -d)
 trap 'rm -rf "$OUT"' EXIT
 SHORT=(--set scenario.t_end_s=0.05 --set "scenario.window_pre_s=[0.02,0.03]"
        --set "scenario.window_post_s=[0.04,0.05]" --set scenario.load_step_s=0.035)
+# compare LABEL PIL_OUTPUT HOST_OUTPUT: prints the target's counters of the PIL run and whether
+# its trace digest equals the host f32 run's (a difference or a missing digest sets fail=1).
+compare() {
+  local label=$1 pil=$2 host=$3 d_pil d_host
+  d_pil=$(awk '/^trace_sha256/ { print $2 }' <<<"$pil")
+  d_host=$(awk '/^trace_sha256/ { print $2 }' <<<"$host")
+  grep '^target:' <<<"$pil" | sed "s/^/$label /"
+  if [ -n "$d_pil" ] && [ "$d_pil" = "$d_host" ]; then
+    echo "$label PIL digest $d_pil = host f32 digest: OK"
+  else
+    echo "$label PIL digest ${d_pil:-none} != host f32 digest ${d_host:-none}: FAIL"
+    fail=1
+  fi
+}
 fail=0
 for c in dtnc dtc; do
   pil=$("$BIN" test1 --pil qemu --controller "$c" "${SHORT[@]}" --out "$OUT/pil-$c")
   host=$("$BIN" test1 --controller "$c" "${SHORT[@]}" --set control.precision=f32 --out "$OUT/host-$c")
-  d_pil=$(awk '/^trace_sha256/ { print $2 }' <<<"$pil")
-  d_host=$(awk '/^trace_sha256/ { print $2 }' <<<"$host")
-  grep '^target:' <<<"$pil" | sed "s/^/$c /"
-  if [ -n "$d_pil" ] && [ "$d_pil" = "$d_host" ]; then
-    echo "$c PIL digest $d_pil = host f32 digest: OK"
-  else
-    echo "$c PIL digest ${d_pil:-none} != host f32 digest ${d_host:-none}: FAIL"
-    fail=1
-  fi
+  compare "$c" "$pil" "$host"
 done
 SHORT2=(--set scenario.t_end_s=0.02 --set "scenario.straight_window_s=[0.01,0.02]"
         --set "scenario.turn_windows_s=[[0.01,0.015],[0.015,0.02]]")
@@ -52,14 +58,6 @@ for c in hs:encoder; do
   pil=$("$BIN" test2 --pil qemu --variant "$v" --set "control.speed_source=$src" "${SHORT2[@]}" --out "$OUT/pil2-$v")
   host=$("$BIN" test2 --variant "$v" --set "control.speed_source=$src" "${SHORT2[@]}" \
          --set control.precision=f32 --out "$OUT/host2-$v")
-  d_pil=$(awk '/^trace_sha256/ { print $2 }' <<<"$pil")
-  d_host=$(awk '/^trace_sha256/ { print $2 }' <<<"$host")
-  grep '^target:' <<<"$pil" | sed "s/^/test2 $v $src /"
-  if [ -n "$d_pil" ] && [ "$d_pil" = "$d_host" ]; then
-    echo "test2 $v $src PIL digest $d_pil = host f32 digest: OK"
-  else
-    echo "test2 $v $src PIL digest ${d_pil:-none} != host f32 digest ${d_host:-none}: FAIL"
-    fail=1
-  fi
+  compare "test2 $v $src" "$pil" "$host"
 done
 exit "$fail"
