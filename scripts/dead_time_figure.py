@@ -8,18 +8,13 @@ DTC, encoder speed, Ω* = 40 rad/s, a constant 5 N·m load, 0.3 s, and plots the
 i_a from each trace.csv. Needs numpy and matplotlib. Usage: scripts/dead_time_figure.py [SIM_CLI]
 """
 
-import subprocess
 import sys
 import tempfile
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+from _plotting import plt, run_trace, save, sim_cli
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-ROOT = Path(__file__).resolve().parents[1]
 # (t_d, compensation t̂_d) [s]
 CASES_S = [(0.0, 0.0), (0.5e-6, 0.0), (2e-6, 0.0), (2e-6, 2e-6)]
 T0 = 0.2  # plotted window [T0, 0.3) s: about two electrical periods at 40 rad/s (p = 3)
@@ -31,13 +26,12 @@ def run(sim, td, tc, out):
                "scenario.speed_ref_rad_s=40", "scenario.t_end_s=0.3",
                "scenario.load_step_s=0.15", "scenario.load_initial_nm=5", "scenario.load_final_nm=5"]:
         args += ["--set", kv]
-    subprocess.run(args, check=True, stdout=subprocess.DEVNULL)
-    d = np.genfromtxt(out / "trace.csv", delimiter=",", names=True)
+    d = run_trace(args, out)
     return d["t_s"], d["i_a_a"], d["speed_mech_rad_s"]
 
 
 def main(argv):
-    sim = argv[0] if argv else str(ROOT / "target" / "release" / "sim-cli")
+    sim = sim_cli(argv)
     fig, ax = plt.subplots(figsize=(9, 3.8))
     with tempfile.TemporaryDirectory() as tmp:
         for td, tc in CASES_S:
@@ -52,10 +46,7 @@ def main(argv):
     ax.set_title("Test 1, DTC, encoder, Ω* = 40 rad/s, 5 N·m: dead time distorts the phase current")
     ax.grid(alpha=0.3)
     ax.legend(loc="upper right", fontsize=8)
-    fig.tight_layout()
-    out = ROOT / "docs" / "img" / "inverter-dead-time.png"
-    fig.savefig(out, dpi=70)
-    print(out)
+    print(save(fig, "inverter-dead-time.png", dpi=70))
     return 0
 
 

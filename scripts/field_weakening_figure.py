@@ -14,18 +14,13 @@ of `crates/dtc/src/field_weakening.rs`. Needs numpy and matplotlib.
 Usage: scripts/field_weakening_figure.py [SIM_CLI]
 """
 
-import subprocess
 import sys
 import tempfile
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+from _plotting import plt, run_trace, save, sim_cli
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-ROOT = Path(__file__).resolve().parents[1]
 # Table 1, table1_reproduce (spec motor-control §0, §4.4).
 RS, LD, LQ, PHI, P, I_MAX = 0.45, 0.54e-3, 1.05e-3, 0.148, 3, 94.0
 DL = LQ - LD
@@ -53,11 +48,6 @@ def mtpv(psi):
     psi_d = -2.0 * psi**2 * DL / (a + np.sqrt(a * a + 8.0 * psi**2 * DL**2))
     psi_q = np.sqrt(np.maximum(psi**2 - psi_d**2, 0.0))
     return (psi_d - PHI) / LD, psi_q / LQ
-
-
-def run(sim, out):
-    subprocess.run([sim, "test1-fw", "--out", str(out)], check=True, stdout=subprocess.DEVNULL)
-    return np.genfromtxt(out / "trace.csv", delimiter=",", names=True)
 
 
 def steady_voltage(id_, iq, w_mech):
@@ -103,9 +93,10 @@ def draw(ax, d, zoom):
 
 
 def main(argv):
-    sim = argv[0] if argv else str(ROOT / "target" / "release" / "sim-cli")
+    sim = sim_cli(argv)
     with tempfile.TemporaryDirectory() as tmp:
-        d = run(sim, Path(tmp) / "fw")
+        out = Path(tmp) / "fw"
+        d = run_trace([sim, "test1-fw", "--out", str(out)], out)
     fig, (a, b) = plt.subplots(1, 2, figsize=(13, 6))
     draw(a, d, zoom=False)
     sc = draw(b, d, zoom=True)
@@ -115,10 +106,7 @@ def main(argv):
     fig.colorbar(sc, ax=b, label="Ω [rad/s]")
     fig.suptitle("Field weakening (test1-fw): DTC, ψ* = min(ψ_MTPA, ψ_max), R_s in the voltage limit, k = 1, "
                  "V_dc = 400 V,\nramp to 700 rad/s = 1.5 × base; small dots: 200 µs samples, large: 2 ms means")
-    fig.tight_layout()
-    out = ROOT / "docs" / "img" / "field-weakening-idq.png"
-    fig.savefig(out, dpi=80)
-    print(out)
+    print(save(fig, "field-weakening-idq.png", dpi=80))
     return 0
 
 

@@ -11,15 +11,10 @@ Usage: scripts/saturation_figure.py [SIM_CLI]
 import io
 import subprocess
 import sys
-from pathlib import Path
 
-import matplotlib
+import numpy as np
+from _plotting import ROOT, plt, save, sim_cli
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-ROOT = Path(__file__).resolve().parents[1]
 I_MAX_A = 94.0  # table1_reproduce current limit
 I_PLOT_A = 200.0
 
@@ -32,7 +27,7 @@ def mtpa(sim, name):
 
 
 def main(argv):
-    sim = argv[0] if argv else str(ROOT / "target" / "release" / "sim-cli")
+    sim = sim_cli(argv)
     lin, sat = mtpa(sim, "table1-linear.csv"), mtpa(sim, "table1-saturated.csv")
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(10, 4.4), gridspec_kw={"width_ratios": [1.6, 1]})
     for d, label, style in [(lin, "linear (Table 1)", "--"), (sat, "saturated map", "-")]:
@@ -57,9 +52,7 @@ def main(argv):
     bx.set_xlim(-130, 5)
     bx.grid(alpha=0.3)
     bx.legend(loc="upper left", fontsize=8)
-    fig.tight_layout()
-    out = ROOT / "docs" / "img" / "saturation-torque-current.png"
-    fig.savefig(out, dpi=120)
+    out = save(fig, "saturation-torque-current.png", dpi=120)
     print(f"wrote {out}: T(I_max) linear {t_lin:.3f} N·m, saturated {t_sat:.3f} N·m")
 
 
