@@ -7,6 +7,7 @@ use evtraction::error::read_text;
 use evtraction::limits::{self, Limits};
 use evtraction::scenario::{self, Scenario};
 use evtraction::{EngineError, compare, dataset, open_loop, output, robustness, samples, sweep, training};
+use std::marker::PhantomData;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -69,21 +70,79 @@ impl LimitArgs {
     }
 }
 
+/// The drive flags of `test1` and `test1-fw`: the same flags and overrides, their help worded by
+/// `H` for each scenario's defaults.
+#[derive(clap::Args)]
+struct DriveArgs<H: DriveHelp> {
+    #[arg(long, value_enum, help = H::CONTROLLER)]
+    controller: Option<ControllerArg>,
+    #[arg(long, value_enum, help = H::SPEED_SOURCE)]
+    speed_source: Option<SpeedSourceArg>,
+    #[arg(long, value_name = "FILE.json", help = H::MODEL)]
+    model: Option<PathBuf>,
+    #[arg(skip)]
+    wording: PhantomData<H>,
+}
+
+/// The help lines of [`DriveArgs`], which name the scenario's defaults (as clap shows a doc
+/// comment: one line, no closing period).
+trait DriveHelp {
+    /// `--controller`.
+    const CONTROLLER: &'static str;
+    /// `--speed-source`.
+    const SPEED_SOURCE: &'static str;
+    /// `--model`.
+    const MODEL: &'static str;
+}
+
+/// [`DriveArgs`] of `test1`.
+struct Test1Help;
+
+impl DriveHelp for Test1Help {
+    const CONTROLLER: &'static str =
+        "Switching controller (overrides control.controller; default dtnc, the paper's)";
+    const SPEED_SOURCE: &'static str =
+        "Speed and angle source for the control loops (overrides control.speed_source)";
+    const MODEL: &'static str = "Weights document for dtnc/ann_pwm (default: the committed model named by \
+        control.dtnc_model, i.e. models/dtnc-raw.json)";
+}
+
+/// [`DriveArgs`] of `test1-fw`.
+struct Test1FwHelp;
+
+impl DriveHelp for Test1FwHelp {
+    const CONTROLLER: &'static str = "Switching controller (overrides control.controller; default dtc)";
+    const SPEED_SOURCE: &'static str =
+        "Speed and angle source (overrides control.speed_source; default encoder)";
+    const MODEL: &'static str =
+        "Weights document for dtnc/ann_pwm (default: the committed model of control.dtnc_model)";
+}
+
+impl<H: DriveHelp> DriveArgs<H> {
+    /// The overrides of the `--controller` and `--speed-source` flags.
+    fn overrides(&self) -> Vec<(String, toml::Value)> {
+        let mut extra = Vec::new();
+        if let Some(c) = self.controller {
+            extra.push(override_of("control.controller", controller_kind(c)));
+        }
+        if let Some(s) = self.speed_source {
+            let v = match s {
+                SpeedSourceArg::Encoder => SpeedSource::Encoder,
+                SpeedSourceArg::Mras => SpeedSource::Mras,
+            };
+            extra.push(override_of("control.speed_source", v));
+        }
+        extra
+    }
+}
+
 #[derive(Subcommand)]
 enum Cmd {
     /// Test 1 (spec §8.1): one motor, ramp to 400 rad/s, load 15 → 20 N·m at 0.4 s, 1.0 s.
     /// Writes config.toml, metrics.json, trace.csv and trace.mcap into --out (default out/test1).
     Test1 {
-        /// Switching controller (overrides control.controller; default dtnc, the paper's).
-        #[arg(long, value_enum)]
-        controller: Option<ControllerArg>,
-        /// Speed and angle source for the control loops (overrides control.speed_source).
-        #[arg(long, value_enum)]
-        speed_source: Option<SpeedSourceArg>,
-        /// Weights document for dtnc/ann_pwm (default: the committed model named by
-        /// control.dtnc_model, i.e. models/dtnc-raw.json).
-        #[arg(long, value_name = "FILE.json")]
-        model: Option<PathBuf>,
+        #[command(flatten)]
+        drive: DriveArgs<Test1Help>,
         /// Processor-in-the-loop: the controller (f32) runs on an emulated Cortex-M4F, the plant
         /// on the host (image: $EVTRACTION_FW_IMAGE, else target/fw from scripts/fw-size.sh).
         #[arg(long, value_enum)]
@@ -96,15 +155,8 @@ enum Cmd {
     /// load 5 → 10 N·m at 1.0 s, 1.3 s; metrics add flux against the voltage limit and the time
     /// on the torque limit. Writes the Test 1 outputs into --out (default out/test1-fw).
     Test1Fw {
-        /// Switching controller (overrides control.controller; default dtc).
-        #[arg(long, value_enum)]
-        controller: Option<ControllerArg>,
-        /// Speed and angle source (overrides control.speed_source; default encoder).
-        #[arg(long, value_enum)]
-        speed_source: Option<SpeedSourceArg>,
-        /// Weights document for dtnc/ann_pwm (default: the committed model of control.dtnc_model).
-        #[arg(long, value_name = "FILE.json")]
-        model: Option<PathBuf>,
+        #[command(flatten)]
+        drive: DriveArgs<Test1FwHelp>,
         #[command(flatten)]
         common: Common,
     },
@@ -360,37 +412,12 @@ fn run_scenario(
     Ok(())
 }
 
-/// The overrides of the `--controller` and `--speed-source` flags.
-fn loop_flags(
-    controller: Option<ControllerArg>,
-    speed_source: Option<SpeedSourceArg>,
-) -> Vec<(String, toml::Value)> {
-    let mut extra = Vec::new();
-    if let Some(c) = controller {
-        extra.push(override_of("control.controller", controller_kind(c)));
-    }
-    if let Some(s) = speed_source {
-        let v = match s {
-            SpeedSourceArg::Encoder => SpeedSource::Encoder,
-            SpeedSourceArg::Mras => SpeedSource::Mras,
-        };
-        extra.push(override_of("control.speed_source", v));
-    }
-    extra
-}
-
-fn cmd_test1(
-    controller: Option<ControllerArg>,
-    speed_source: Option<SpeedSourceArg>,
-    model: Option<PathBuf>,
-    pil: Option<PilArg>,
-    common: Common,
-) -> Result {
-    let extra = loop_flags(controller, speed_source);
+fn cmd_test1(drive: DriveArgs<Test1Help>, pil: Option<PilArg>, common: Common) -> Result {
+    let extra = drive.overrides();
     if let Some(PilArg::Qemu) = pil {
-        return cmd_test1_pil(&common, extra, model.is_some());
+        return cmd_test1_pil(&common, extra, drive.model.is_some());
     }
-    run_scenario(scenario::find("test1")?, &common, extra, model.as_deref())
+    run_scenario(scenario::find("test1")?, &common, extra, drive.model.as_deref())
 }
 
 /// `test1 --pil qemu`: the run with the controller on the target, its outputs and counters.
@@ -630,15 +657,10 @@ fn cmd_open_loop(cfg: open_loop::OpenLoopConfig, out: Option<PathBuf>, limits: L
 
 fn run(cli: Cli) -> Result {
     match cli.cmd {
-        Cmd::Test1 { controller, speed_source, model, pil, common } => {
-            cmd_test1(controller, speed_source, model, pil, common)
+        Cmd::Test1 { drive, pil, common } => cmd_test1(drive, pil, common),
+        Cmd::Test1Fw { drive, common } => {
+            run_scenario(scenario::find("test1-fw")?, &common, drive.overrides(), drive.model.as_deref())
         }
-        Cmd::Test1Fw { controller, speed_source, model, common } => run_scenario(
-            scenario::find("test1-fw")?,
-            &common,
-            loop_flags(controller, speed_source),
-            model.as_deref(),
-        ),
         Cmd::Test2 { variant, pil, common } => cmd_test2(variant, pil, common),
         Cmd::Robustness { controller, common } => cmd_robustness(controller, common),
         Cmd::CompareDtc { common } => cmd_compare(common),

@@ -9,7 +9,7 @@
 //! counters into instructions per step with the calibration loop the firmware times at boot. Every read has a deadline: a
 //! missing emulator, an image that does not boot or a silent target is an [`EngineError::Pil`].
 
-use crate::config::{Precision, Test1Config};
+use crate::config::{ControlConfig, Precision, Test1Config};
 use crate::error::{EngineError, Result};
 use crate::precision::{ControlLink, init_of};
 use crate::scenario::{Overrides, RunOutput};
@@ -274,11 +274,8 @@ impl Drop for QemuLink {
 /// (`control.n_sub`, `[integrator]`) is free, as in Test 2's [`check_target_config2`].
 fn check_target_config(c: &Test1Config) -> Result<()> {
     let d = Test1Config::default();
-    let mut ctl = c.control;
+    let mut ctl = without_free_fields(&c.control, &d.control);
     ctl.controller = d.control.controller;
-    ctl.speed_source = d.control.speed_source;
-    ctl.precision = d.control.precision;
-    ctl.n_sub = d.control.n_sub; // the plant's sub-steps, not the controller's
     let same = [
         ("motor", c.motor == d.motor),
         ("control", ctl == d.control),
@@ -286,12 +283,10 @@ fn check_target_config(c: &Test1Config) -> Result<()> {
         ("inverter", c.inverter == d.inverter),
         ("scenario.theta_mech0_rad", c.scenario.theta_mech0_rad == 0.0),
     ];
-    if let Some((field, _)) = same.iter().find(|(_, ok)| !ok) {
-        return Err(crate::error::config_err(
-            field,
-            "the PIL firmware runs the default configuration (controller dtc or dtnc, any speed source)",
-        ));
-    }
+    first_mismatch(
+        &same,
+        "the PIL firmware runs the default configuration (controller dtc or dtnc, any speed source)",
+    )?;
     if c.control.controller == crate::config::ControllerKind::AnnPwm {
         return Err(crate::error::config_err("control.controller", "the PIL firmware runs dtc or dtnc"));
     }
@@ -339,11 +334,8 @@ impl ControlLink for Shared {
 /// integration (`control.n_sub`, `[integrator]`) are free.
 fn check_target_config2(c: &Test2Config) -> Result<()> {
     let d = Test2Config::default();
-    let mut ctl = c.control;
-    ctl.speed_source = d.control.speed_source;
-    ctl.precision = d.control.precision;
+    let mut ctl = without_free_fields(&c.control, &d.control);
     ctl.smc = d.control.smc;
-    ctl.n_sub = d.control.n_sub; // the plant's sub-steps, not the controller's
     let (s, ds) = (&c.scenario, &d.scenario);
     let same = [
         ("motor", c.motor == d.motor),
@@ -363,13 +355,31 @@ fn check_target_config2(c: &Test2Config) -> Result<()> {
             s.master_torque_hysteresis_nm == ds.master_torque_hysteresis_nm,
         ),
     ];
-    if let Some((field, _)) = same.iter().find(|(_, ok)| !ok) {
-        return Err(crate::error::config_err(
-            field,
-            "the PIL firmware runs Test 2's default pair drives (any speed source, SMC tuning, variant and vehicle)",
-        ));
+    first_mismatch(
+        &same,
+        "the PIL firmware runs Test 2's default pair drives (any speed source, SMC tuning, variant and vehicle)",
+    )
+}
+
+/// `[control]` `c` with the fields that no PIL firmware fixes set to the defaults `d`: the speed
+/// source, the precision (f32 on the target) and the plant's sub-steps `n_sub` (not the
+/// controller's).
+fn without_free_fields(c: &ControlConfig, d: &ControlConfig) -> ControlConfig {
+    let mut ctl = *c;
+    ctl.speed_source = d.speed_source;
+    ctl.precision = d.precision;
+    ctl.n_sub = d.n_sub;
+    ctl
+}
+
+/// The firmware checks of [`check_target_config`] and [`check_target_config2`]: `same` lists
+/// (config field, whether it matches what the firmware is built for) in the order reported; the
+/// first mismatch is a config error on that field saying what the firmware runs (`runs`).
+fn first_mismatch(same: &[(&str, bool)], runs: &str) -> Result<()> {
+    match same.iter().find(|(_, ok)| !ok) {
+        Some((field, _)) => Err(crate::error::config_err(field, runs)),
+        None => Ok(()),
     }
-    Ok(())
 }
 
 /// Runs Test 2 with both inverters' pair drives on the target: the config text and overrides as
