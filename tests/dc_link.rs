@@ -64,17 +64,9 @@ fn the_link_sags_by_r_b_times_the_mean_dc_current_and_ripples() {
 fn field_weakening_uses_the_measured_link_voltage() {
     // test1-fw's field weakening (R_s neglected, k = 0.95) held at 700 rad/s on a soft link
     // (R_b = 0.5 Ω): ψ_max follows the sagged v_dc, not the 400 V of `v_dc_v`.
-    let mut c = evtraction::field_weakening::test1_fw_defaults();
+    let mut c = evtraction_tests::held_test1_fw([0.40, 0.45], [0.45, 0.5]);
     c.control.fw_stator_resistance = false;
     c.control.fw_voltage_margin = 0.95;
-    c.control.speed_source = SpeedSource::Encoder;
-    let s = &mut c.scenario;
-    s.t_end_s = 0.5;
-    s.profile = dtc::SpeedProfile::Ramp { accel_rad_s2: 3000.0 };
-    s.load_step_s = 0.5;
-    s.load_final_nm = s.load_initial_nm;
-    s.window_pre_s = [0.40, 0.45];
-    s.window_post_s = [0.45, 0.5];
     c.inverter.dc_link =
         Some(pmsm::DcLinkParams { battery_emf_v: 400.0, battery_resistance_ohm: 0.5, capacitance_f: 500e-6 });
     let (m, _) = test1::run(c).unwrap();

@@ -12,15 +12,7 @@ use evtraction::test1::{self, Test1Sim};
 /// limit from the start (ramp at 3000 rad/s²) up to Ω* = 700 rad/s = 1.5 × Ω_b (466.81 rad/s),
 /// 5 N·m of load, a steady window [0.50, 0.55) s.
 fn short_fw() -> Test1Config {
-    let mut c = test1_fw_defaults();
-    let s = &mut c.scenario;
-    s.t_end_s = 0.55;
-    s.profile = dtc::SpeedProfile::Ramp { accel_rad_s2: 3000.0 };
-    s.load_step_s = 0.55;
-    s.load_final_nm = s.load_initial_nm;
-    s.window_pre_s = [0.45, 0.5];
-    s.window_post_s = [0.5, 0.55];
-    c
+    evtraction_tests::held_test1_fw([0.45, 0.5], [0.5, 0.55])
 }
 
 #[test]

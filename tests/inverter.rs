@@ -3,17 +3,13 @@
 
 use evtraction::config::{ControllerKind, Test1Config};
 use evtraction::test1::Test1Sim;
+use evtraction_tests::set_timeline;
 
-/// A 60 ms low-speed Test 1 (50 rad/s, 5 N·m load from 30 ms) with t_d = 2 µs and the drops.
+/// A 60 ms low-speed Test 1 (50 rad/s, the load 15 → 5 N·m at 30 ms) with t_d = 2 µs and the drops.
 fn low_speed(controller: ControllerKind) -> Test1Config {
     let mut c = Test1Config::default();
     c.control.controller = controller;
-    let s = &mut c.scenario;
-    s.t_end_s = 0.06;
-    s.speed_ref_rad_s = 50.0;
-    s.load_step_s = 0.03;
-    s.load_final_nm = 5.0;
-    (s.window_pre_s, s.window_post_s) = s.default_windows();
+    set_timeline(&mut c.scenario, 0.06, 50.0, 0.03, [15.0, 5.0]);
     c.inverter.dead_time_s = 2e-6;
     c.inverter.switch_v0_v = 1.1;
     c.inverter.switch_r_on_ohm = 0.02;
@@ -84,13 +80,7 @@ fn dead_time_compensation_restores_the_low_speed_current() {
         c.control.speed_source = evtraction::config::SpeedSource::Encoder;
         c.control.dead_time_compensation_s = tc;
         c.inverter.dead_time_s = td;
-        let s = &mut c.scenario;
-        s.t_end_s = 0.2;
-        s.speed_ref_rad_s = 40.0;
-        s.load_step_s = 0.1;
-        s.load_initial_nm = 5.0;
-        s.load_final_nm = 5.0;
-        (s.window_pre_s, s.window_post_s) = s.default_windows();
+        set_timeline(&mut c.scenario, 0.2, 40.0, 0.1, [5.0, 5.0]);
         c
     };
     let post = |c: Test1Config| evtraction::test1::run(c).unwrap().0.windows.post;

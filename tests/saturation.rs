@@ -7,7 +7,7 @@
 use evtraction::config::{ControllerKind, MagneticModel, MotorConfig, SpeedSource, Test1Config};
 use evtraction::open_loop::{OpenLoopConfig, run};
 use evtraction::test1::Test1Sim;
-use evtraction_tests::{read_csv, reference_dir};
+use evtraction_tests::{read_csv, reference_dir, set_timeline};
 use pmsm::fluxmap::FluxMap;
 use pmsm::{Dq, Machine, Magnetics, MechParams, MotorParams, rk4_step};
 use std::path::PathBuf;
@@ -137,13 +137,7 @@ fn saturated_test1() -> Test1Config {
     let mut c = Test1Config { motor: flux_map_motor("table1-saturated.csv"), ..Test1Config::default() };
     c.control.controller = ControllerKind::Dtc;
     c.control.speed_source = SpeedSource::Encoder;
-    let s = &mut c.scenario;
-    s.t_end_s = 0.2;
-    s.speed_ref_rad_s = 200.0;
-    s.load_initial_nm = 5.0;
-    s.load_step_s = 0.1;
-    s.load_final_nm = 45.0;
-    (s.window_pre_s, s.window_post_s) = s.default_windows();
+    set_timeline(&mut c.scenario, 0.2, 200.0, 0.1, [5.0, 45.0]);
     c
 }
 

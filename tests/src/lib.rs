@@ -1,10 +1,45 @@
-//! Shared helpers for the integration tests (reference-data location, exact solutions).
+//! Shared helpers for the integration tests (reference-data location, exact solutions, shortened
+//! Test 1 scenarios).
 
+use evtraction::config::{Test1Config, Test1Scenario};
 use std::path::PathBuf;
 
 /// The read-only `shared/reference` directory beside the repository.
 pub fn reference_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/reference")
+}
+
+/// Cuts Test 1's timeline for a test: the end `t_end_s` [s], Ω* = `speed_ref_rad_s` [rad/s], the
+/// load `load_nm[0]` stepping to `load_nm[1]` [N·m] at `load_step_s` [s], and the default windows
+/// of that timeline ([`Test1Scenario::default_windows`]).
+pub fn set_timeline(
+    s: &mut Test1Scenario,
+    t_end_s: f64,
+    speed_ref_rad_s: f64,
+    load_step_s: f64,
+    load_nm: [f64; 2],
+) {
+    s.t_end_s = t_end_s;
+    s.speed_ref_rad_s = speed_ref_rad_s;
+    s.load_initial_nm = load_nm[0];
+    s.load_step_s = load_step_s;
+    s.load_final_nm = load_nm[1];
+    (s.window_pre_s, s.window_post_s) = s.default_windows();
+}
+
+/// `test1-fw` held above base speed, ending with the window `post` [s] (windows `pre`, `post`):
+/// the speed loop on its torque limit from the start (ramp at 3000 rad/s²) up to Ω* = 700 rad/s
+/// = 1.5 × Ω_b, the initial 5 N·m of load throughout (no step inside the run).
+pub fn held_test1_fw(pre: [f64; 2], post: [f64; 2]) -> Test1Config {
+    let mut c = evtraction::field_weakening::test1_fw_defaults();
+    let s = &mut c.scenario;
+    s.t_end_s = post[1];
+    s.profile = dtc::SpeedProfile::Ramp { accel_rad_s2: 3000.0 };
+    s.load_step_s = post[1];
+    s.load_final_nm = s.load_initial_nm;
+    s.window_pre_s = pre;
+    s.window_post_s = post;
+    c
 }
 
 /// Reads a CSV with a header into (header, rows).
