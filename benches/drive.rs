@@ -88,54 +88,42 @@ fn plant_period_angle_addition(c: &mut Criterion) {
     });
 }
 
+/// Times one DTNC decision of `sel` at the fixed errors `(e_T, e_ψ)` = `e`, the angle `theta(k)`
+/// [rad] of the step counter `k` (shared by the decision benchmarks, so each goes on where the
+/// previous stopped).
+fn dtnc_decision<T: pmsm::Real>(
+    c: &mut Criterion,
+    name: &str,
+    sel: &mut dtc::dtnc::NeuralSelector<T>,
+    k: &mut u32,
+    e: (T, T),
+    theta: impl Fn(u32) -> T,
+) {
+    c.bench_function(name, |b| {
+        b.iter(|| {
+            *k = k.wrapping_add(1);
+            let th = theta(*k);
+            black_box(dtc::SwitchSelector::select(sel, black_box(e.0), black_box(e.1), th, SwitchState::V0))
+        })
+    });
+}
+
 fn controller_parts(c: &mut Criterion) {
     let m = MotorParams::default();
     // DTNC decision: encode + 3-10-10-3 forward + threshold (committed raw network).
     let net = evtraction::models::committed(evtraction::config::DtncModel::Raw).unwrap();
     let mut sel = dtc::dtnc::NeuralSelector::new(net);
     let mut k = 0u32;
-    c.bench_function("dtnc_decision_f64 (raw 3-10-10-3)", |b| {
-        b.iter(|| {
-            k = k.wrapping_add(1);
-            let th = (k % 628) as f64 * 0.01 - 3.1;
-            black_box(dtc::SwitchSelector::select(
-                &mut sel,
-                black_box(0.3),
-                black_box(-0.001),
-                th,
-                SwitchState::V0,
-            ))
-        })
-    });
+    let theta = |k: u32| (k % 628) as f64 * 0.01 - 3.1;
+    dtnc_decision(c, "dtnc_decision_f64 (raw 3-10-10-3)", &mut sel, &mut k, (0.3, -0.001), theta);
     // The `fast` scheme's decision: the same network with the own eˣ kernel in the logsigs.
     let mut sel_own = dtc::dtnc::NeuralSelector::new(net);
     sel_own.set_kernels(numerics::Kernels::Own);
-    c.bench_function("dtnc_decision_f64_own_exp (raw 3-10-10-3, fast scheme)", |b| {
-        b.iter(|| {
-            k = k.wrapping_add(1);
-            let th = (k % 628) as f64 * 0.01 - 3.1;
-            black_box(dtc::SwitchSelector::select(
-                &mut sel_own,
-                black_box(0.3),
-                black_box(-0.001),
-                th,
-                SwitchState::V0,
-            ))
-        })
-    });
+    let name = "dtnc_decision_f64_own_exp (raw 3-10-10-3, fast scheme)";
+    dtnc_decision(c, name, &mut sel_own, &mut k, (0.3, -0.001), theta);
     let mut sel32 = dtc::dtnc::NeuralSelector::new(net.cast::<f32>());
-    c.bench_function("dtnc_decision_f32 (raw 3-10-10-3)", |b| {
-        b.iter(|| {
-            k = k.wrapping_add(1);
-            let th = (k % 628) as f32 * 0.01 - 3.1;
-            black_box(dtc::SwitchSelector::select(
-                &mut sel32,
-                black_box(0.3f32),
-                black_box(-0.001f32),
-                th,
-                SwitchState::V0,
-            ))
-        })
+    dtnc_decision(c, "dtnc_decision_f32 (raw 3-10-10-3)", &mut sel32, &mut k, (0.3, -0.001), |k| {
+        (k % 628) as f32 * 0.01 - 3.1
     });
     // MRAS update.
     let mut mras = observer::Mras::new(observer::MrasParams::<f64>::for_motor(&m)).unwrap();
