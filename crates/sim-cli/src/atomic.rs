@@ -160,6 +160,35 @@ impl<W: Seek> Seek for Guarded<W> {
     }
 }
 
+/// A file of a [`Transaction`] created under its temporary name ([`Transaction::open`]), not yet
+/// written.
+pub struct OpenFile {
+    w: Guarded<BufWriter<File>>,
+    final_path: PathBuf,
+    dir: PathBuf,
+}
+
+impl OpenFile {
+    /// Writes the file with `write` (buffered; flushed and synced to disk before it counts as
+    /// written). The error names the final path; after a signal it is [`EngineError::Interrupted`].
+    pub fn write(
+        mut self,
+        write: impl FnOnce(&mut Guarded<BufWriter<File>>) -> io::Result<()>,
+    ) -> Result<()> {
+        let r = write(&mut self.w).and_then(|()| self.w.flush());
+        let r = r.and_then(|()| self.w.inner.get_ref().sync_all());
+        match r {
+            Err(_) if signals::interrupted() => Err(EngineError::Interrupted { path: self.dir }),
+            r => r.at(&self.final_path, "write"),
+        }
+    }
+
+    /// The final path of the file (what its errors name).
+    pub fn path(&self) -> &Path {
+        &self.final_path
+    }
+}
+
 /// One run's files, written under temporary names and committed together (see the module).
 pub struct Transaction {
     dir: PathBuf,
@@ -205,19 +234,24 @@ impl Transaction {
         name: &str,
         write: impl FnOnce(&mut Guarded<BufWriter<File>>) -> io::Result<()>,
     ) -> Result<()> {
+        self.open(name)?.write(write)
+    }
+
+    /// Creates file `name` of the run under its temporary name and hands it out to be written
+    /// with [`OpenFile::write`], which needs no access to the transaction: several files can be
+    /// written at once, on different threads. The transaction owns the temporary name from here
+    /// on (removed on an error or a drop, renamed by the commit), whether or not it is written.
+    pub fn open(&mut self, name: &str) -> Result<OpenFile> {
         assert!(plain_name(name), "output names are plain file names");
         let final_path = self.dir.join(name);
         let tmp = temp_path(&self.dir, name);
         let file = OpenOptions::new().write(true).create_new(true).open(&tmp).at(&final_path, "write")?;
         self.files.push((name.to_string(), tmp));
-        let mut w =
-            Guarded { inner: BufWriter::with_capacity(1 << 16, file), budget: self.fault_after_bytes };
-        let r = write(&mut w).and_then(|()| w.flush());
-        let r = r.and_then(|()| w.inner.get_ref().sync_all());
-        match r {
-            Err(_) if signals::interrupted() => Err(EngineError::Interrupted { path: self.dir.clone() }),
-            r => r.at(&final_path, "write"),
-        }
+        Ok(OpenFile {
+            w: Guarded { inner: BufWriter::with_capacity(1 << 16, file), budget: self.fault_after_bytes },
+            final_path,
+            dir: self.dir.clone(),
+        })
     }
 
     /// Writes file `name` with the bytes `text`.

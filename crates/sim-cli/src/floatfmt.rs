@@ -1,65 +1,74 @@
-//! `{:e}` of an f64, byte for byte as `format!("{:e}", x)` writes it, without the formatting
-//! machinery: the shortest round-trip digits come from `zmij` (Schubfach, the same shortest and
-//! closest digits as the standard library's Grisu/Dragon path) and are laid out as `d.ddde±n`.
+//! `{:e}` of an f64, byte for byte as `format!("{:e}", x)` writes it, appended to a byte buffer
+//! (no UTF-8 checks) without the formatting machinery: the shortest round-trip digits come from
+//! `zmij` (Schubfach, the same shortest and closest digits as the standard library's Grisu/Dragon
+//! path) and are laid out as `d.ddde±n`.
 //! `trace.csv` writes every value this way (the standard path cost as much as the Test 2
 //! simulation itself; `docs/PERFORMANCE.md`).
 
-/// Appends `format!("{x:e}")` to `out`.
-pub fn push_lower_exp(out: &mut String, x: f64) {
+/// Appends the bytes of `format!("{x:e}")` to `out`.
+pub fn push_lower_exp(out: &mut Vec<u8>, x: f64) {
     // Two shortest candidates can be equally close only when the exact binary value has a short
     // terminating decimal expansion, i.e. for |x| ≳ 10¹⁴ (m·2^e with e ≥ −3); there the standard
     // library rounds the tie up and Schubfach to even, so such values (and non-finite ones, and
     // subnormals) take the standard path. Trace values are far inside [1e-300, 1e10).
     let a = x.abs();
     if !x.is_finite() || (x != 0.0 && !(1e-300..1e10).contains(&a)) {
-        out.push_str(&format!("{x:e}"));
+        use std::io::Write;
+        // Writing into a `Vec` cannot fail.
+        let _ = write!(out, "{x:e}");
         return;
     }
     if x == 0.0 {
-        out.push_str(if x.is_sign_negative() { "-0e0" } else { "0e0" });
+        out.extend_from_slice(if x.is_sign_negative() { b"-0e0" } else { b"0e0" });
         return;
     }
     let mut buf = zmij::Buffer::new();
     let s = buf.format_finite(x).as_bytes();
-    let (neg, s) = if s[0] == b'-' { (true, &s[1..]) } else { (false, s) };
-    let (mant, exp10) = match s.iter().position(|&c| c == b'e' || c == b'E') {
-        Some(i) => (&s[..i], parse_exp(&s[i + 1..])),
-        None => (s, 0),
-    };
-    // Digits without the point; `point` = digits before the point.
-    let mut digits = [0u8; 40];
-    let mut n = 0;
-    let mut point = None;
-    for &c in mant {
-        if c == b'.' {
-            point = Some(n);
-        } else {
-            digits[n] = c;
-            n += 1;
-        }
-    }
-    let point = point.unwrap_or(n) as i32;
-    let lead = digits[..n].iter().take_while(|&&c| c == b'0').count();
-    let mut end = n;
-    while end > lead + 1 && digits[end - 1] == b'0' {
-        end -= 1;
-    }
-    let d = &digits[lead..end];
-    let e = exp10 + point - 1 - lead as i32;
-    // Lay out "-d.ddde-nnn" in a stack buffer and append it once.
+    // "-d.ddde-nnn" is laid out in a stack buffer and appended once.
     let mut o = [0u8; 48];
     let mut k = 0;
-    if neg {
-        o[k] = b'-';
-        k += 1;
-    }
-    o[k] = d[0];
+    let s = match s.split_first() {
+        Some((b'-', rest)) => {
+            o[0] = b'-';
+            k = 1;
+            rest
+        }
+        _ => s,
+    };
+    // zmij writes `d[.ddd]e±n` outside its fixed range, and inside it `iii.fff` (`0.000ddd`
+    // below 1, `ddd00.0` for whole numbers); the significant digits are the leading digit, the
+    // rest (`r1` then `r2`, trailing zeros dropped) and the decimal exponent `e`.
+    // The exponent, when there is one, is the last 3 to 5 bytes (`e+7`, `e-300`).
+    let tail = s.len().saturating_sub(5);
+    let e_at = s[tail..].iter().position(|&c| c == b'e').map(|j| tail + j);
+    let (lead, r1, r2, e): (u8, &[u8], &[u8], i32) = match e_at {
+        Some(i) => {
+            let m = &s[..i];
+            (m[0], m.get(2..).unwrap_or(&[]), &[], parse_exp(&s[i + 1..]))
+        }
+        None => {
+            let p = s.iter().position(|&c| c == b'.').unwrap_or(s.len());
+            let (int, frac) = (&s[..p], s.get(p + 1..).unwrap_or(&[]));
+            if int == b"0" {
+                let z = frac.iter().take_while(|&&c| c == b'0').count();
+                (frac[z], &frac[z + 1..], &[], -(z as i32) - 1)
+            } else if frac.iter().all(|&c| c == b'0') {
+                let end = int.iter().rposition(|&c| c != b'0').map_or(1, |j| j + 1);
+                (int[0], &int[1..end], &[], p as i32 - 1)
+            } else {
+                (int[0], &int[1..], frac, p as i32 - 1)
+            }
+        }
+    };
+    o[k] = lead;
     k += 1;
-    if d.len() > 1 {
+    if !r1.is_empty() || !r2.is_empty() {
         o[k] = b'.';
         k += 1;
-        o[k..k + d.len() - 1].copy_from_slice(&d[1..]);
-        k += d.len() - 1;
+        o[k..k + r1.len()].copy_from_slice(r1);
+        k += r1.len();
+        o[k..k + r2.len()].copy_from_slice(r2);
+        k += r2.len();
     }
     o[k] = b'e';
     k += 1;
@@ -67,22 +76,18 @@ pub fn push_lower_exp(out: &mut String, x: f64) {
         o[k] = b'-';
         k += 1;
     }
-    let mut u = e.unsigned_abs();
-    let mut rev = [0u8; 4];
-    let mut r = 0;
-    loop {
-        rev[r] = b'0' + (u % 10) as u8;
-        r += 1;
-        u /= 10;
-        if u == 0 {
-            break;
-        }
-    }
-    for j in (0..r).rev() {
-        o[k] = rev[j];
+    let u = e.unsigned_abs();
+    if u >= 100 {
+        o[k] = b'0' + (u / 100) as u8;
         k += 1;
     }
-    out.push_str(core::str::from_utf8(&o[..k]).unwrap_or("NaN"));
+    if u >= 10 {
+        o[k] = b'0' + (u / 10 % 10) as u8;
+        k += 1;
+    }
+    o[k] = b'0' + (u % 10) as u8;
+    k += 1;
+    out.extend_from_slice(&o[..k]);
 }
 
 fn parse_exp(s: &[u8]) -> i32 {
@@ -100,9 +105,9 @@ mod tests {
     use super::*;
 
     fn check(x: f64) {
-        let mut s = String::new();
+        let mut s = Vec::new();
         push_lower_exp(&mut s, x);
-        assert_eq!(s, format!("{x:e}"), "{:#x}", x.to_bits());
+        assert_eq!(String::from_utf8_lossy(&s), format!("{x:e}"), "{:#x}", x.to_bits());
     }
 
     #[test]
