@@ -240,7 +240,8 @@ impl Transaction {
     /// Creates file `name` of the run under its temporary name and hands it out to be written
     /// with [`OpenFile::write`], which needs no access to the transaction: several files can be
     /// written at once, on different threads. The transaction owns the temporary name from here
-    /// on (removed on an error or a drop, renamed by the commit), whether or not it is written.
+    /// on (removed on an error or a drop, renamed by the commit), whether or not it is written: a
+    /// file opened and never written is committed empty.
     pub fn open(&mut self, name: &str) -> Result<OpenFile> {
         assert!(plain_name(name), "output names are plain file names");
         let final_path = self.dir.join(name);
