@@ -1,7 +1,7 @@
 //! The DC link of `[inverter.dc_link]` (`pmsm::dc_link`, `evtraction::dc_link`) in Test 1: the
 //! energy balance with the battery, its resistance and the capacitor; the steady sag against
 //! R_b ī_dc; the controller's field weakening on the measured v_dc; off by default and refused
-//! where it is not modelled.
+//! where it is not modelled (Test 2's links: `tests/test2_dc_link.rs`).
 
 use evtraction::config::{ControllerKind, SpeedSource, Test1Config};
 use evtraction::test1;
@@ -100,9 +100,6 @@ fn off_by_default_and_refused_where_not_modelled() {
     let c: Test1Config =
         evtraction::config::load_toml("[inverter]\ndead_time_s = 1e-6\n[inverter.dc_link]\n", &[]).unwrap();
     assert!(c.validate().unwrap_err().to_string().contains("inverter.dc_link"));
-    let mut t2 = evtraction::test2::Test2Config::default();
-    t2.inverter.dc_link = Some(pmsm::DcLinkParams::default());
-    assert!(t2.validate().unwrap_err().to_string().contains("inverter.dc_link"));
     // A config with the link prints it and reloads to itself.
     let c: Test1Config =
         evtraction::config::load_toml("[inverter.dc_link]\nbattery_resistance_ohm = 0.2\n", &[]).unwrap();

@@ -14,4 +14,5 @@ mod saturation;
 mod sweep;
 mod test1_acceptance;
 mod test2;
+mod test2_dc_link;
 mod validation;

@@ -297,6 +297,15 @@ impl<T: Real> PairDrive<T> {
         }
     }
 
+    /// The measured DC-link voltage V_dc [V] (a DC link with dynamics), from the next
+    /// [`Self::update`] on: the voltage that update reconstructs for the estimators,
+    /// v(k) = S(k)·V_dc, and the controller's field-weakening limit
+    /// ([`DriveController::set_dc_link_voltage`]). Without a call, [`PairSettings::v_dc_v`].
+    pub fn set_dc_link_voltage(&mut self, v_dc: T) {
+        self.set.v_dc_v = v_dc;
+        self.ctrl.set_dc_link_voltage(v_dc);
+    }
+
     /// Replaces the decision of the last [`Self::update`] by a PWM period whose average voltage is
     /// `v` [V] (external duty cycles): applied over [k, k+1] with or without the one-sample delay
     /// (the state pending under the delay stays pending), and the estimators' v(k) at the next
@@ -483,6 +492,19 @@ mod tests {
         // The shared inverter applies the master's decision to both machines.
         let o = d.update(&PairInputs::default());
         assert_eq!(d.voltage(), o.switch.voltage(T::from_f64(400.0)));
+    }
+
+    /// A measured DC-link voltage replaces `v_dc_v` in the voltage the next update reconstructs.
+    #[test]
+    fn the_measured_link_voltage_sets_the_reconstructed_voltage() {
+        let mut d = drive::<f64>(0);
+        let o = step(&mut d, 0.3);
+        assert_ne!(o.switch, SwitchState::V0);
+        assert_eq!(d.voltage(), o.switch.voltage(400.0));
+        d.set_dc_link_voltage(371.5);
+        let o = step(&mut d, 0.3);
+        assert_ne!(o.switch, SwitchState::V0);
+        assert_eq!(d.voltage(), o.switch.voltage(371.5));
     }
 
     #[test]

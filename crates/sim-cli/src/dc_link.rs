@@ -11,11 +11,10 @@ use crate::metrics::Stats;
 use pmsm::{DcLinkParams, Machine, MachineState, OdeState, PwmDuties, Real, SwitchState, rk4_step};
 use serde::Serialize;
 
-/// The joint state and its energy and charge integrals since t = 0.
+/// The link's own state: the capacitor voltage and the link's energy and charge integrals since
+/// t = 0 (shared by Test 1's joint state and each inverter of Test 2).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct LinkedState {
-    /// Machine state.
-    pub x: MachineState,
+pub struct LinkState {
     /// DC-link (capacitor) voltage v_dc [V].
     pub v_dc: f64,
     /// ∫E_b i_b dt: energy from the battery EMF [J].
@@ -24,14 +23,66 @@ pub struct LinkedState {
     pub battery_loss_j: f64,
     /// ∫v_dc i_dc dt: energy into the inverter [J].
     pub inverter_j: f64,
-    /// ∫(3/2) R_s |i_dq|² dt: copper loss [J].
-    pub copper_j: f64,
-    /// ∫T_e Ω dt: air-gap mechanical energy [J].
-    pub mech_j: f64,
     /// ∫i_dc dt [C].
     pub charge_c: f64,
     /// ∫v_dc dt [V·s].
     pub v_integral: f64,
+}
+
+impl LinkState {
+    /// At t = 0: v_dc = E_b, every integral 0.
+    pub fn new(p: &DcLinkParams) -> Self {
+        Self { v_dc: p.initial_voltage(), ..Self::default() }
+    }
+
+    /// d/dt of the link state for the inverter's input current `i_dc` [A]:
+    /// C dv_dc/dt = i_b − i_dc, the integrands E_b i_b, R_b i_b², v_dc i_dc, i_dc, v_dc.
+    #[inline]
+    pub fn derivative(&self, p: &DcLinkParams, i_dc: f64) -> Self {
+        let ib = p.battery_current(self.v_dc);
+        Self {
+            v_dc: p.voltage_derivative(self.v_dc, i_dc),
+            battery_j: p.battery_emf_v * ib,
+            battery_loss_j: p.battery_resistance_ohm * ib * ib,
+            inverter_j: self.v_dc * i_dc,
+            charge_c: i_dc,
+            v_integral: self.v_dc,
+        }
+    }
+
+    /// Energy balance of the link since t = 0 [J]: E_b∫i_b − R_b∫i_b² − Δ(½Cv_dc²) − ∫v_dc i_dc
+    /// (zero up to the integration error), and the capacitor term Δ(½Cv_dc²).
+    pub fn residual_j(&self, p: &DcLinkParams) -> (f64, f64) {
+        let cap = p.capacitor_energy_j(self.v_dc) - p.capacitor_energy_j(p.initial_voltage());
+        (self.battery_j - self.battery_loss_j - cap - self.inverter_j, cap)
+    }
+}
+
+impl OdeState for LinkState {
+    #[inline]
+    fn axpy(&self, k: f64, d: &Self) -> Self {
+        Self {
+            v_dc: self.v_dc + k * d.v_dc,
+            battery_j: self.battery_j + k * d.battery_j,
+            battery_loss_j: self.battery_loss_j + k * d.battery_loss_j,
+            inverter_j: self.inverter_j + k * d.inverter_j,
+            charge_c: self.charge_c + k * d.charge_c,
+            v_integral: self.v_integral + k * d.v_integral,
+        }
+    }
+}
+
+/// The joint state of Test 1 and its energy and charge integrals since t = 0.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct LinkedState {
+    /// Machine state.
+    pub x: MachineState,
+    /// The link: v_dc and its integrals.
+    pub link: LinkState,
+    /// ∫(3/2) R_s |i_dq|² dt: copper loss [J].
+    pub copper_j: f64,
+    /// ∫T_e Ω dt: air-gap mechanical energy [J].
+    pub mech_j: f64,
 }
 
 impl OdeState for LinkedState {
@@ -39,14 +90,9 @@ impl OdeState for LinkedState {
     fn axpy(&self, k: f64, d: &Self) -> Self {
         Self {
             x: self.x.axpy(k, &d.x),
-            v_dc: self.v_dc + k * d.v_dc,
-            battery_j: self.battery_j + k * d.battery_j,
-            battery_loss_j: self.battery_loss_j + k * d.battery_loss_j,
-            inverter_j: self.inverter_j + k * d.inverter_j,
+            link: self.link.axpy(k, &d.link),
             copper_j: self.copper_j + k * d.copper_j,
             mech_j: self.mech_j + k * d.mech_j,
-            charge_c: self.charge_c + k * d.charge_c,
-            v_integral: self.v_integral + k * d.v_integral,
         }
     }
 }
@@ -58,17 +104,11 @@ pub fn derivative(m: &Machine, p: &DcLinkParams, s: &LinkedState, sw: SwitchStat
     let (sn, cs) = Real::sin_cos(m.motor.p() * s.x.theta_mech);
     let i = m.current_dq(s.x.psi);
     let i_dc = sw.dc_current(i.to_alpha_beta(sn, cs).to_abc());
-    let ib = p.battery_current(s.v_dc);
     LinkedState {
-        x: m.derivative(&s.x, sw.voltage(s.v_dc), load),
-        v_dc: p.voltage_derivative(s.v_dc, i_dc),
-        battery_j: p.battery_emf_v * ib,
-        battery_loss_j: p.battery_resistance_ohm * ib * ib,
-        inverter_j: s.v_dc * i_dc,
+        x: m.derivative(&s.x, sw.voltage(s.link.v_dc), load),
+        link: s.link.derivative(p, i_dc),
         copper_j: m.copper_loss_w(i),
         mech_j: m.torque(s.x.psi) * s.x.speed_mech,
-        charge_c: i_dc,
-        v_integral: s.v_dc,
     }
 }
 
@@ -102,13 +142,13 @@ pub fn substep(
 #[derive(Clone, Copy, Debug, Default)]
 pub struct DcWindowAcc {
     v: Stats,
-    first: Option<(f64, LinkedState)>,
-    last: Option<(f64, LinkedState)>,
+    first: Option<(f64, LinkState)>,
+    last: Option<(f64, LinkState)>,
 }
 
 impl DcWindowAcc {
-    /// Adds the state at sub-step end `t` [s].
-    pub fn push(&mut self, t: f64, s: &LinkedState) {
+    /// Adds the link state at `t` [s] (a sub-step end in Test 1, a control instant in Test 2).
+    pub fn push(&mut self, t: f64, s: &LinkState) {
         self.v.push(s.v_dc);
         if self.first.is_none() {
             self.first = Some((t, *s));
@@ -217,7 +257,7 @@ impl DcLinkRun {
     pub fn new(params: DcLinkParams, x: MachineState) -> Self {
         Self {
             params,
-            state: LinkedState { x, v_dc: params.initial_voltage(), ..Default::default() },
+            state: LinkedState { x, link: LinkState::new(&params), ..Default::default() },
             pre: DcWindowAcc::default(),
             post: DcWindowAcc::default(),
         }
@@ -227,9 +267,10 @@ impl DcLinkRun {
     pub fn summary(&self, m: &Machine) -> DcLinkSummary {
         let p = &self.params;
         let s = &self.state;
-        let cap = p.capacitor_energy_j(s.v_dc) - p.capacitor_energy_j(p.initial_voltage());
+        let l = &s.link;
+        let cap = p.capacitor_energy_j(l.v_dc) - p.capacitor_energy_j(p.initial_voltage());
         let mag = m.magnetic_energy_j(s.x.psi);
-        let res = s.battery_j - s.battery_loss_j - cap - mag - s.copper_j - s.mech_j;
+        let res = l.battery_j - l.battery_loss_j - cap - mag - s.copper_j - s.mech_j;
         DcLinkSummary {
             battery_emf_v: p.battery_emf_v,
             battery_resistance_ohm: p.battery_resistance_ohm,
@@ -237,14 +278,14 @@ impl DcLinkRun {
             pre: self.pre.summary(p),
             post: self.post.summary(p),
             energy: DcEnergy {
-                battery_j: s.battery_j,
-                battery_loss_j: s.battery_loss_j,
+                battery_j: l.battery_j,
+                battery_loss_j: l.battery_loss_j,
                 capacitor_delta_j: cap,
-                inverter_j: s.inverter_j,
+                inverter_j: l.inverter_j,
                 magnetic_j: mag,
                 copper_j: s.copper_j,
                 mech_j: s.mech_j,
-                residual_relative: res / s.battery_j,
+                residual_relative: res / l.battery_j,
             },
         }
     }

@@ -338,6 +338,12 @@ impl ControlLink for Shared {
 /// variant, the timeline, the windows, the initial master, the flying start and the plant's
 /// integration (`control.n_sub`, `[integrator]`) are free.
 fn check_target_config2(c: &Test2Config) -> Result<()> {
+    if c.inverter.dc_link.is_some() {
+        return Err(crate::error::config_err(
+            "inverter.dc_link",
+            "the PIL pair sample frame carries no DC-link voltage: leave the DC link out with the target",
+        ));
+    }
     let d = Test2Config::default();
     let mut ctl = c.control;
     ctl.speed_source = d.control.speed_source;
@@ -415,6 +421,9 @@ mod tests {
         c1.integrator.scheme = crate::integrator::Scheme::Reference;
         assert!(check_target_config(&c1).is_ok());
         assert!(check_target_config2(&c2).is_ok());
+        let mut linked = c2;
+        linked.inverter.dc_link = Some(pmsm::DcLinkParams::default());
+        assert_eq!(check_target_config2(&linked).unwrap_err().field(), Some("inverter.dc_link"));
         (c1.control.flux_band_wb, c2.control.flux_band_wb) = (0.003, 0.003);
         assert_eq!(check_target_config(&c1).unwrap_err().field(), Some("control"));
         assert_eq!(check_target_config2(&c2).unwrap_err().field(), Some("control"));

@@ -648,7 +648,7 @@ impl Test1Sim {
     /// The DC-link voltage now [V]: the capacitor's with `[inverter.dc_link]`, else `v_dc_v`.
     #[inline]
     fn v_dc_now(&self) -> f64 {
-        self.dc.as_ref().map_or(self.cfg.inverter.v_dc_v, |d| d.state.v_dc)
+        self.dc.as_ref().map_or(self.cfg.inverter.v_dc_v, |d| d.state.link.v_dc)
     }
 
     /// The DC-link run of `[inverter.dc_link]` (joint state, energies), `None` for the stiff V_dc.
@@ -662,10 +662,10 @@ impl Test1Sim {
         self.speed.push(t, speed);
         if let Some(dc) = self.dc.as_mut() {
             if self.pre.contains(t) {
-                dc.pre.push(t, &dc.state);
+                dc.pre.push(t, &dc.state.link);
             }
             if self.post.contains(t) {
-                dc.post.push(t, &dc.state);
+                dc.post.push(t, &dc.state.link);
             }
         }
         if !(self.pre.contains(t) || self.post.contains(t)) {

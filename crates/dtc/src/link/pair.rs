@@ -311,6 +311,12 @@ impl<T: Real> PairUnit<T> {
         self.drive.override_switch(s, applied)
     }
 
+    /// The measured DC-link voltage [V] for the next steps, rounded to `T` once
+    /// ([`PairDrive::set_dc_link_voltage`]; a host-side input, not part of [`PairSample`]).
+    pub fn set_dc_link_voltage(&mut self, v_dc: f32) {
+        self.drive.set_dc_link_voltage(T::from_f64(v_dc as f64));
+    }
+
     /// One control step of the pair (spec §3.7 with §2.3): per machine i_αβ = Clarke(i_a, i_b,
     /// −i_a − i_b), then [`PairDrive::update`]. Inputs are rounded to `T` once, here.
     #[inline]

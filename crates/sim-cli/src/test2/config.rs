@@ -354,12 +354,6 @@ impl Test2Config {
             ));
         }
         self.control.validate()?;
-        if self.inverter.dc_link.is_some() {
-            return Err(config_err(
-                "inverter.dc_link",
-                "DC-link dynamics are modelled in Test 1 only (one machine per link); leave it out in Test 2",
-            ));
-        }
         if self.control.field_weakening {
             return Err(config_err(
                 "control.field_weakening",

@@ -123,6 +123,16 @@ pub trait PairLink: Send + Sync {
             format!("the `{}` controller takes no external actions", self.name()),
         ))
     }
+    /// The measured DC-link voltages of inverters A and B [V] for the next step
+    /// (`[inverter.dc_link]`). A link whose frames carry no v_dc refuses it with a typed error
+    /// naming `inverter.dc_link`.
+    fn set_dc_link_voltage(&mut self, v_dc: [f64; 2]) -> Result<()> {
+        let _ = v_dc;
+        Err(config_err(
+            "inverter.dc_link",
+            format!("the `{}` controller's sample frame carries no DC-link voltage", self.name()),
+        ))
+    }
     /// Short name for reports (`"host-f32"`, `"qemu"`).
     fn name(&self) -> &'static str;
     /// An exact copy of the controller state (snapshots); `None` if it cannot be copied.
@@ -175,6 +185,11 @@ impl PairLink for HostPairF32 {
     }
     fn override_switch(&mut self, side: usize, s: SwitchState, applied: SwitchState) -> Result<SwitchState> {
         Ok(self.units[side].override_switch(s, applied))
+    }
+    fn set_dc_link_voltage(&mut self, v_dc: [f64; 2]) -> Result<()> {
+        self.units[0].set_dc_link_voltage(v_dc[0] as f32);
+        self.units[1].set_dc_link_voltage(v_dc[1] as f32);
+        Ok(())
     }
     fn name(&self) -> &'static str {
         "host-f32"
@@ -317,6 +332,19 @@ impl Drives {
             for d in d.iter_mut() {
                 d.set_selector_enabled(on);
             }
+        }
+    }
+
+    /// The measured DC-link voltages of inverters A and B [V] for the next update
+    /// ([`PairDrive::set_dc_link_voltage`], [`PairLink::set_dc_link_voltage`]).
+    pub(super) fn set_dc_link_voltage(&mut self, v_dc: [f64; 2]) -> Result<()> {
+        match self {
+            Self::F64(d) => {
+                d[0].set_dc_link_voltage(v_dc[0]);
+                d[1].set_dc_link_voltage(v_dc[1]);
+                Ok(())
+            }
+            Self::Link { link, .. } => link.set_dc_link_voltage(v_dc),
         }
     }
 

@@ -118,6 +118,9 @@ pub struct InverterMetrics {
     pub swing_growth_rate_per_s: f64,
     /// DC-link energy ∫V_dc i_dc dt [J].
     pub dc_energy_j: f64,
+    /// The inverter's DC link, with `[inverter.dc_link]` only (left out otherwise).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub dc_link: Option<super::dc_link::InverterDcLink>,
 }
 
 /// Launch and static checks (vehicle §6.5 #1–#3).
@@ -265,7 +268,7 @@ impl TurnAcc {
 }
 
 /// Whether a run of `t_end` [s] covers a window ending at `t1` [s].
-fn reached(t1: f64, t_end: f64) -> bool {
+pub(super) fn reached(t1: f64, t_end: f64) -> bool {
     t1 <= t_end + 1e-9
 }
 

@@ -29,6 +29,7 @@
 
 mod config;
 mod coupled;
+mod dc_link;
 mod drives;
 mod metrics;
 mod multirate;
@@ -41,6 +42,7 @@ pub use config::{
     Test2Output, Test2Scenario, Variant, load_config, speed_loop_inertia_kgm2,
 };
 pub use coupled::{CoupledState, MotorElectrical, coupled_rhs, coupled_rhs_with};
+pub use dc_link::{InverterDcLink, LinkEnergy};
 pub use drives::{HostPairF32, PairLink, pair_init, pair_sample, pair_settings};
 pub use metrics::{
     EnergyMetrics, InverterMetrics, LaunchMetrics, StraightMetrics, Test2Metrics, TurnMetrics,

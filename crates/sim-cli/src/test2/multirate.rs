@@ -22,7 +22,8 @@
 //! the balance residual stays below 10⁻⁶ of E_dc (measured in `tests/integrator.rs`).
 
 use super::coupled::MotorElectrical;
-use pmsm::{AlphaBeta, Dq, Machine, OdeState, PwmDuties};
+use crate::dc_link::LinkState;
+use pmsm::{AlphaBeta, DcLinkParams, Dq, Machine, OdeState, PwmDuties, SwitchState};
 use vehicle::{Diagnostics, Params, RhsContext, State};
 
 /// One machine's electrical state over one control period of the multirate scheme, local to the
@@ -174,18 +175,141 @@ fn machine_step(
     h: f64,
 ) -> Local {
     let pp = m.motor.p();
-    let (w0, a) = (w.start.wheel_speed[i], w.accel[i]);
-    let f = |t: f64, s: &Local| {
-        let speed_mech = p.motor_speed_mech(w0 + a * (tau0 + t));
-        let v = pmsm::rotate_back(v0, pp * s.dtheta);
-        let cur = m.current_dq(s.psi);
-        Local {
-            psi: m.flux_derivative(s.psi, v, pp * speed_mech),
-            dtheta: speed_mech,
-            elec: m.dc_link_power_w(v, cur),
-            copper: m.copper_loss_w(cur),
-            torque_int: m.torque(s.psi),
+    let f =
+        |t: f64, s: &Local| local_derivative(m, p, w, i, tau0 + t, s, pmsm::rotate_back(v0, pp * s.dtheta)).0;
+    pmsm::rk4_step(l, t, h, f)
+}
+
+/// d/dt of machine `i`'s period state `s` at `tau` [s] after the window start with the
+/// rotor-frame stage voltage `v` [V], and the stage current i_dq [A].
+#[inline(always)]
+fn local_derivative(
+    m: &Machine,
+    p: &Params,
+    w: &Window,
+    i: usize,
+    tau: f64,
+    s: &Local,
+    v: Dq<f64>,
+) -> (Local, Dq<f64>) {
+    let pp = m.motor.p();
+    let speed_mech = p.motor_speed_mech(w.start.wheel_speed[i] + w.accel[i] * tau);
+    let cur = m.current_dq(s.psi);
+    let d = Local {
+        psi: m.flux_derivative(s.psi, v, pp * speed_mech),
+        dtheta: speed_mech,
+        elec: m.dc_link_power_w(v, cur),
+        copper: m.copper_loss_w(cur),
+        torque_int: m.torque(s.psi),
+    };
+    (d, cur)
+}
+
+/// One inverter's two machines and its DC link over one period of the multirate scheme
+/// (`[inverter.dc_link]`): integrated together, since the link voltage feeds both.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct SideLocal {
+    m: [Local; 2],
+    link: LinkState,
+}
+
+impl OdeState for SideLocal {
+    #[inline(always)]
+    fn axpy(&self, k: f64, d: &Self) -> Self {
+        Self { m: [self.m[0].axpy(k, &d.m[0]), self.m[1].axpy(k, &d.m[1])], link: self.link.axpy(k, &d.link) }
+    }
+}
+
+/// How the legs of both inverters move over a control period.
+#[derive(Clone, Copy, Debug)]
+pub(super) enum Legs<'a> {
+    /// Each inverter's switch state held (A, B).
+    Held([SwitchState; 2]),
+    /// Centre-aligned PWM: the duty cycles of A and B, T_s [s].
+    Pwm(&'a [PwmDuties; 2], f64),
+}
+
+/// As [`motors_period`] / [`motors_period_pwm`] with both inverters' DC links: per inverter its
+/// two machines and its link `links[side]` take the RK4 sub-steps as one state; under PWM the
+/// sub-steps of each side are cut at its own inverter's switching instants. In every
+/// stage the rotor-frame voltage is v_dq = v_dc·u_dq with u_dq = S·(1 V) rotated into the stage's
+/// rotor frame (the sample's sin/cos, then angle addition), and the inverter current is
+/// i_dc = Σ_j (3/2) u_dq·i_dq,j, the rotor-frame form of Σ_x S_x (i_x,1 + i_x,2).
+#[allow(clippy::too_many_arguments)]
+pub(super) fn motors_period_linked(
+    m: &Machine,
+    p: &Params,
+    dc: &DcLinkParams,
+    motors: &mut [MotorElectrical; 4],
+    links: &mut [LinkState; 2],
+    w: &mut Window,
+    sc: &[(f64, f64); 4],
+    legs: Legs,
+    tau0: f64,
+    n_sub: u32,
+    h: f64,
+) {
+    for side in 0..2 {
+        let ix = [2 * side, 2 * side + 1];
+        let mut l =
+            SideLocal { m: ix.map(|i| Local { psi: motors[i].psi, ..Local::default() }), link: links[side] };
+        for j in 0..n_sub {
+            let t0 = j as f64 * h;
+            match legs {
+                Legs::Held(sw) => l = side_step(m, p, dc, w, ix, sc, sw[side], tau0, &l, t0, h),
+                Legs::Pwm(d, ts) => {
+                    let mut segs = d[side].segments(ts, t0, h).peekable();
+                    while let Some(seg) = segs.next() {
+                        // An uncut sub-step is one step of h itself, as in `motors_period_pwm`.
+                        let (t, len) = if seg.start == t0 && segs.peek().is_none() {
+                            (t0, h)
+                        } else {
+                            (seg.start, seg.len)
+                        };
+                        l = side_step(m, p, dc, w, ix, sc, seg.state, tau0, &l, t, len);
+                    }
+                }
+            }
         }
+        for (k, &i) in ix.iter().enumerate() {
+            close_machine(&mut motors[i], w, i, &l.m[k]);
+        }
+        links[side] = l.link;
+    }
+    w.periods += 1;
+}
+
+/// One RK4 step over [t, t + h] [s since the period start] of one inverter's machines `ix` and
+/// link with the legs at `sw` (see [`motors_period_linked`]).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn side_step(
+    m: &Machine,
+    p: &Params,
+    dc: &DcLinkParams,
+    w: &Window,
+    ix: [usize; 2],
+    sc: &[(f64, f64); 4],
+    sw: SwitchState,
+    tau0: f64,
+    l: &SideLocal,
+    t: f64,
+    h: f64,
+) -> SideLocal {
+    let pp = m.motor.p();
+    let unit = sw.voltage(1.0);
+    let u0 = ix.map(|i| m.period_voltage(unit, sc[i]));
+    let f = |t: f64, s: &SideLocal| {
+        let v_dc = s.link.v_dc;
+        let mut i_dc = 0.0;
+        let d = core::array::from_fn(|k| {
+            let u = pmsm::rotate_back(u0[k], pp * s.m[k].dtheta);
+            let v = Dq::new(v_dc * u.d, v_dc * u.q);
+            let (d, cur) = local_derivative(m, p, w, ix[k], tau0 + t, &s.m[k], v);
+            i_dc += 1.5 * (u.d * cur.d + u.q * cur.q);
+            d
+        });
+        SideLocal { m: d, link: s.link.derivative(dc, i_dc) }
     };
     pmsm::rk4_step(l, t, h, f)
 }

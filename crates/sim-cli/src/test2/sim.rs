@@ -2,10 +2,14 @@
 //! hold → N_sub RK4 sub-steps) and the recorder (trace row and metric accumulators).
 
 use super::config::Test2Config;
-use super::coupled::{CoupledState, MotorElectrical, coupled_derivative, coupled_rhs_with, rk4_coupled};
+use super::coupled::{
+    CoupledState, LinkedCoupled, MotorElectrical, coupled_derivative, coupled_rhs_with, linked_derivative,
+    linked_rhs_with, rk4_coupled, rk4_linked,
+};
+use super::dc_link::DcLinks;
 use super::drives::{Drives, PairLink};
 use super::metrics::{EnergyMetrics, InverterMetrics, StepSample, Test2Acc, Test2Metrics};
-use super::multirate::{Window, motors_period, motors_period_pwm};
+use super::multirate::{Legs, Window, motors_period, motors_period_linked, motors_period_pwm};
 use super::signals::{N_COLS, SIGNALS, Sample};
 use super::swing;
 use crate::error::{EngineError, Result};
@@ -13,7 +17,7 @@ use crate::integrator::Scheme;
 use crate::trace::Trace;
 use dtc::pair::{PairDrive, PairInputs, PairOutput};
 use pmsm::math::{Real, wrap_2pi};
-use pmsm::{AlphaBeta, Dq, Machine, MechParams, PwmDuties};
+use pmsm::{AlphaBeta, DcLinkParams, Dq, Machine, MechParams, PwmDuties, SwitchState};
 use vehicle::{Params, RhsContext, Scenario};
 
 /// A Test 2 simulation that can be stepped or run to the end.
@@ -44,6 +48,8 @@ pub struct Test2Sim {
     acc: Test2Acc,
     /// `fast` scheme: the vehicle step in progress ([`super::multirate`]).
     window: Window,
+    /// The inverters' DC links of `[inverter.dc_link]`, `None` for the stiff V_dc.
+    dc: Option<DcLinks>,
 }
 
 /// What the first half of a Test 2 control step ([`Test2Sim::control`]) hands to the second.
@@ -129,6 +135,10 @@ impl Test2Sim {
             i_limit: 20.0 * cfg.motor.i_max_a,
             acc: Test2Acc::new(s, n_sec),
             window: Window::default(),
+            dc: cfg
+                .inverter
+                .dc_link
+                .map(|p| DcLinks::new(p, &cfg.scenario, ts, cfg.integrator.substeps(c.n_sub))),
             cfg,
         })
     }
@@ -253,6 +263,10 @@ impl Test2Sim {
                 accel_ref: 0.0,
             }
         };
+        if let Some(dc) = &self.dc {
+            // The drives sample each inverter's link voltage at t_k.
+            self.drives.set_dc_link_voltage(dc.v_dc())?;
+        }
         let outs = self.drives.update(&[inp(0), inp(1)])?;
         Ok(Pending2 { k, t, delta, v_ref, motor_ref, i_ab, psi_ab, outs, fast, tau0, sc })
     }
@@ -268,6 +282,8 @@ impl Test2Sim {
         use crate::external::Action2;
         let Pending2 { k, t, delta, motor_ref, i_ab, psi_ab, mut outs, fast, tau0, sc, .. } = pend;
         let v_dc = self.cfg.inverter.v_dc_v;
+        // Each inverter's DC-link voltage at t_k: the link's with `[inverter.dc_link]`.
+        let v_dc_side = self.dc.as_ref().map_or([v_dc; 2], DcLinks::v_dc);
         let duties = match actions {
             Some(Action2::Switch(a)) => {
                 for side in 0..2 {
@@ -278,24 +294,30 @@ impl Test2Sim {
             Some(Action2::Duties(d)) => {
                 let d = [PwmDuties(d[0]), PwmDuties(d[1])];
                 for (side, d) in d.iter().enumerate() {
-                    self.drives.override_voltage(side, d.average_voltage(v_dc))?;
+                    self.drives.override_voltage(side, d.average_voltage(v_dc_side[side]))?;
                 }
                 Some(d)
             }
             None => None,
         };
         let (p, m) = (&self.p, &self.machine);
-        let v_side = [self.drives.voltage(0, v_dc), self.drives.voltage(1, v_dc)];
+        let v_side = [self.drives.voltage(0, v_dc_side[0]), self.drives.voltage(1, v_dc_side[1])];
+        // With DC links the plant takes the legs and each stage's v_dc instead of `v_side`.
+        let legs = [outs[0].switch, outs[1].switch];
+        let mut dc = self.dc.take();
         let (start, diag, te) = if fast {
             // 4'. The machines' period inside the vehicle step; the vehicle at the step's end.
             let start = CoupledState { motors: self.x.motors, vehicle: self.window.sample_state(tau0) };
             let te: [f64; 4] = core::array::from_fn(|i| m.torque(start.motors[i].psi));
             let (n, h) = (self.n_sub, self.h);
-            match duties {
-                None => motors_period(m, p, &mut self.x.motors, &mut self.window, &sc, &v_side, tau0, n, h),
-                Some(d) => {
-                    let pwm = (&d, self.ts, v_dc);
-                    motors_period_pwm(m, p, &mut self.x.motors, &mut self.window, &sc, pwm, tau0, n, h)
+            let (motors, w) = (&mut self.x.motors, &mut self.window);
+            match (dc.as_mut(), &duties) {
+                (None, None) => motors_period(m, p, motors, w, &sc, &v_side, tau0, n, h),
+                (None, Some(d)) => motors_period_pwm(m, p, motors, w, &sc, (d, self.ts, v_dc), tau0, n, h),
+                (Some(dc), _) => {
+                    let legs = duties.as_ref().map_or(Legs::Held(legs), |d| Legs::Pwm(d, self.ts));
+                    let (n, h) = dc.steps;
+                    motors_period_linked(m, p, &dc.params, motors, &mut dc.link, w, &sc, legs, tau0, n, h)
                 }
             }
             let diag = self.window.diag;
@@ -308,8 +330,35 @@ impl Test2Sim {
             self.ctx.set_steering(&vehicle::steering::wheel_angles_for(p, delta));
             let start = self.x;
             let ctx = &self.ctx;
-            match duties {
-                None => {
+            match (dc.as_mut(), duties) {
+                (Some(dc), duties) => {
+                    // 4. With DC links: the coupled state and both links, on the link's steps.
+                    let (p, (n, h)) = (&dc.params, dc.steps);
+                    let mut y = LinkedCoupled { x: start, link: dc.link };
+                    let (diag, te) = match duties {
+                        None => {
+                            let (k1, diag, te) = linked_rhs_with(m, ctx, p, &y, legs);
+                            y = rk4_linked(m, ctx, p, &y, &k1, h, legs);
+                            for _ in 1..n {
+                                let k1 = linked_derivative(m, ctx, p, &y, legs);
+                                y = rk4_linked(m, ctx, p, &y, &k1, h, legs);
+                            }
+                            (diag, te)
+                        }
+                        Some(d) => {
+                            let mut first = None;
+                            for j in 0..n {
+                                let tau0 = j as f64 * h;
+                                y = pwm_substep2_linked(m, ctx, p, &y, &d, tau0, h, self.ts, &mut first);
+                            }
+                            first.expect("a sub-step has a segment")
+                        }
+                    };
+                    self.x = y.x;
+                    dc.link = y.link;
+                    (start, diag, te)
+                }
+                (None, None) => {
                     // 4. N_sub RK4 sub-steps of the whole coupled state, inputs held (Decision 6);
                     //    the first stage's diagnostics and torques are those of the sampled state.
                     let (k1, diag, te) = coupled_rhs_with(m, ctx, &start, &v_side);
@@ -321,7 +370,7 @@ impl Test2Sim {
                     self.x = x;
                     (start, diag, te)
                 }
-                Some(d) => {
+                (None, Some(d)) => {
                     // 4. PWM: every sub-step cut at the switching instants of both inverters, one
                     //    RK4 step per constant-voltage segment (motor-control §7.4(3)); the first
                     //    stage of the first segment is the logged one, as above.
@@ -351,6 +400,10 @@ impl Test2Sim {
         };
         self.record(k, &sample);
         self.k += 1;
+        if let Some(dc) = dc.as_mut() {
+            dc.push(self.k as f64 * self.ts);
+        }
+        self.dc = dc;
         self.check_divergence()
     }
 
@@ -384,6 +437,13 @@ impl Test2Sim {
         let mut bad = None;
         if !(v.vx.is_finite() && v.vy.is_finite() && v.r.is_finite()) {
             bad = Some("non-finite vehicle state".to_string());
+        }
+        if let Some(dc) = &self.dc {
+            for (side, v_dc) in dc.v_dc().into_iter().enumerate() {
+                if !(v_dc.is_finite() && v_dc > 0.0) {
+                    bad = Some(format!("DC-link voltage of inverter {} is {v_dc} V", ["A", "B"][side]));
+                }
+            }
         }
         for (i, xm) in self.x.motors.iter().enumerate() {
             let cur = self.machine.current_dq(xm.psi);
@@ -445,6 +505,7 @@ impl Test2Sim {
                 swing_frequency_hz,
                 swing_rms_rad_s,
                 dc_energy_j: dc(&self.x) - dc(&self.start),
+                dc_link: self.dc.as_ref().map(|l| l.summary(side, dc(&self.x) - dc(&self.start))),
             }
         };
         Test2Metrics {
@@ -475,9 +536,35 @@ impl Test2Sim {
     }
 }
 
+/// The segments of one sub-step [τ₀, τ₀ + h] [s since the period start] under the PWM legs of
+/// both inverters: cut at every switching instant of either inside it, `seg(legs, len)` once per
+/// segment in time order with the legs of A and B at their state at the segment's midpoint and the
+/// segment's length [s] (an uncut sub-step: h itself, not (τ₀ + h) − τ₀, which can round).
+fn pwm_segments2(d: &[PwmDuties; 2], tau0: f64, h: f64, ts: f64, mut seg: impl FnMut([SwitchState; 2], f64)) {
+    let tau1 = tau0 + h;
+    let mut cuts = [tau1; 13];
+    let mut n = 0;
+    for e in d[0].edges(ts).into_iter().chain(d[1].edges(ts)) {
+        if e > tau0 && e < tau1 {
+            cuts[n] = e;
+            n += 1;
+        }
+    }
+    // Equal values under `total_cmp` have equal bits: the unstable sort is deterministic.
+    cuts[..n].sort_unstable_by(|a, b| a.total_cmp(b));
+    let mut a = tau0;
+    for &b in &cuts[..=n] {
+        if b > a {
+            let mid = 0.5 * (a + b);
+            let len = if n == 0 { h } else { b - a };
+            seg([d[0].state_at(mid, ts), d[1].state_at(mid, ts)], len);
+        }
+        a = b;
+    }
+}
+
 /// One coupled sub-step [τ₀, τ₀ + h] [s since the period start] under the PWM legs of both
-/// inverters: cut at every switching instant of either inside it, one RK4 step per segment with
-/// the legs held at their state at the segment's midpoint (the integration of `ann-pwm`,
+/// inverters: one RK4 step per segment of [`pwm_segments2`] (the integration of `ann-pwm`,
 /// motor-control §7.4(3), extended to two inverters). The first stage of the period's first
 /// segment (`first` still `None`) is evaluated with its diagnostics and torques, stored in `first`.
 #[allow(clippy::too_many_arguments)]
@@ -492,37 +579,46 @@ fn pwm_substep2(
     ts: f64,
     first: &mut Option<(vehicle::Diagnostics, [f64; 4])>,
 ) -> CoupledState {
-    let tau1 = tau0 + h;
-    let mut cuts = [tau1; 13];
-    let mut n = 0;
-    for e in d[0].edges(ts).into_iter().chain(d[1].edges(ts)) {
-        if e > tau0 && e < tau1 {
-            cuts[n] = e;
-            n += 1;
-        }
-    }
-    // Equal values under `total_cmp` have equal bits: the unstable sort is deterministic.
-    cuts[..n].sort_unstable_by(|a, b| a.total_cmp(b));
     let mut x = *x;
-    let mut a = tau0;
-    for &b in &cuts[..=n] {
-        if b > a {
-            let mid = 0.5 * (a + b);
-            // An uncut sub-step is one step of h itself (not (τ₀ + h) − τ₀, which can round).
-            let len = if n == 0 { h } else { b - a };
-            let v = [d[0].state_at(mid, ts).voltage(v_dc), d[1].state_at(mid, ts).voltage(v_dc)];
-            let k1 = if first.is_none() {
-                let (k1, diag, te) = coupled_rhs_with(m, ctx, &x, &v);
-                *first = Some((diag, te));
-                k1
-            } else {
-                coupled_derivative(m, ctx, &x, &v)
-            };
-            x = rk4_coupled(m, ctx, &x, &k1, len, &v);
-        }
-        a = b;
-    }
+    pwm_segments2(d, tau0, h, ts, |legs, len| {
+        let v = [legs[0].voltage(v_dc), legs[1].voltage(v_dc)];
+        let k1 = if first.is_none() {
+            let (k1, diag, te) = coupled_rhs_with(m, ctx, &x, &v);
+            *first = Some((diag, te));
+            k1
+        } else {
+            coupled_derivative(m, ctx, &x, &v)
+        };
+        x = rk4_coupled(m, ctx, &x, &k1, len, &v);
+    });
     x
+}
+
+/// [`pwm_substep2`] with both inverters' DC links: each segment's legs at the stages' own v_dc.
+#[allow(clippy::too_many_arguments)]
+fn pwm_substep2_linked(
+    m: &Machine,
+    ctx: &RhsContext,
+    p: &DcLinkParams,
+    y: &LinkedCoupled,
+    d: &[PwmDuties; 2],
+    tau0: f64,
+    h: f64,
+    ts: f64,
+    first: &mut Option<(vehicle::Diagnostics, [f64; 4])>,
+) -> LinkedCoupled {
+    let mut y = *y;
+    pwm_segments2(d, tau0, h, ts, |legs, len| {
+        let k1 = if first.is_none() {
+            let (k1, diag, te) = linked_rhs_with(m, ctx, p, &y, legs);
+            *first = Some((diag, te));
+            k1
+        } else {
+            linked_derivative(m, ctx, p, &y, legs)
+        };
+        y = rk4_linked(m, ctx, p, &y, &k1, len, legs);
+    });
+    y
 }
 
 /// Runs Test 2 to the end.
