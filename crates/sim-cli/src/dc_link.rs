@@ -1,7 +1,8 @@
-//! The DC link of `[inverter.dc_link]` (`pmsm::dc_link`) in Test 1: the machine and the link
-//! capacitor integrated as one state, so the inverter voltage S·v_dc follows v_dc inside every
-//! RK4 stage; the energy accumulators of the balance and the window metrics (mean sag against
-//! R_b ī_dc, ripple).
+//! The DC link of `[inverter.dc_link]` (`pmsm::dc_link`): the link's own state [`LinkState`]
+//! (v_dc and its energy and charge integrals) and window metrics [`DcWindowAcc`] (mean sag against
+//! R_b ī_dc, ripple), shared with Test 2's per-inverter links (`crate::test2`); and Test 1's
+//! joint state: the machine and the link capacitor integrated as one state, so the inverter
+//! voltage S·v_dc follows v_dc inside every RK4 stage.
 //!
 //! Joint state (ψ_dq, Ω, θ_m, v_dc) with v_αβ = S·v_dc (spec §2.1), i_dc = Σ S_x i_x,
 //! C dv_dc/dt = (E_b − v_dc)/R_b − i_dc. Energy: ∫E_b i_b = ∫R_b i_b² + Δ(½Cv_dc²) + ΔW_mag +

@@ -23,8 +23,8 @@ struct Cli {
 struct Common {
     /// TOML config file: sections [motor] (Test 1 also model = "flux_map" with flux_map_csv = PATH,
     /// docs/SATURATION.md), [mechanics], [inverter] (v_dc_v; Test 1 also dead_time_s,
-    /// switch_v0_v, switch_r_on_ohm, diode_vf_v, all 0 = ideal by default, and [inverter.dc_link],
-    /// docs/INVERTER.md), [control] (Test 1: field_weakening, docs/FIELD_WEAKENING.md;
+    /// switch_v0_v, switch_r_on_ohm, diode_vf_v, all 0 = ideal by default; both tests
+    /// [inverter.dc_link], one link per inverter in Test 2, docs/INVERTER.md), [control] (Test 1: field_weakening, docs/FIELD_WEAKENING.md;
     /// dead_time_compensation_s, docs/INVERTER.md),
     /// [scenario], [output], [integrator] (scheme = "fast", the default, or "reference", the v1.1
     /// scheme with the pinned digests), Test 2 also [speed_observer] (kind = "mechanical", the

@@ -1,5 +1,7 @@
 //! The coupled motor + vehicle ODE of Test 2 and its RK4 step (spec vehicle §2.1, §7, Decisions
-//! 6–8; motor-control §1.1, §1.4, §2.3).
+//! 6–8; motor-control §1.1, §1.4, §2.3), and the same state with both inverters' DC links
+//! ([`LinkedCoupled`], `[inverter.dc_link]`): each inverter's voltage S·v_dc from its link's stage
+//! voltage, its current i_dc = Σ_x S_x (i_x,1 + i_x,2) charging the link.
 
 use crate::dc_link::LinkState;
 use pmsm::math::Real;

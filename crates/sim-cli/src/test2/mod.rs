@@ -18,11 +18,15 @@
 //! Energy balance (vehicle §6.5 #10 extended to the electrical side): DC-link energy
 //! E_dc = Σ∫(3/2)v·i_i dt (= ∫V_dc i_dc dt, motor spec §2.1) = E_cu + ΔW_mag + E_drive with
 //! W_mag = (3/2)(½L_d i_d² + ½L_q i_q²) per machine, and E_drive = ΔE_kin + E_diss (vehicle).
+//! With `[inverter.dc_link]` (off by default) each inverter's V_dc is the state v_dc of its own
+//! battery and capacitor, integrated with its two machines (room `dc_link` below); the
+//! balance above still holds with v_dc in place of V_dc.
 //!
 //! Rooms: `config` ([`Test2Config`] and its validation), `coupled` (the coupled ODE
 //! [`coupled_rhs`] and its RK4 step), `signals` (the trace schema [`SIGNALS`] and the row builder
 //! [`Test2Row`]), `metrics` ([`Test2Metrics`] and their accumulators), `swing` (the swing-mode
-//! frequency and growth of each pair), `drives` (the two drives in f64, or in f32 behind a
+//! frequency and growth of each pair), `dc_link` (the inverters' DC links, their metrics and
+//! energy balance), `drives` (the two drives in f64, or in f32 behind a
 //! [`PairLink`]: `control.precision = "f32"` and the processor-in-the-loop target), `multirate` (the `fast` scheme's vehicle step H with the
 //! machines sub-stepped inside, [`crate::integrator`]), `sim` ([`Test2Sim`]: the control step and
 //! its recorder).

@@ -20,6 +20,9 @@
 //! the mean torque, so E_drive = ∫ΣG T̄_i Ω_i dt. Machine and vehicle exchange ∫T_em G Ω̃ dt and
 //! ∫G T̄ Ω dt, which differ by the correlation of the torque ripple with the speed inside a window;
 //! the balance residual stays below 10⁻⁶ of E_dc (measured in `tests/integrator.rs`).
+//!
+//! With `[inverter.dc_link]` the two machines of an inverter and its link take the sub-steps as
+//! one state ([`motors_period_linked`]); the vehicle side is unchanged.
 
 use super::coupled::MotorElectrical;
 use crate::dc_link::LinkState;

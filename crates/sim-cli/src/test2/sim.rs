@@ -48,8 +48,9 @@ pub struct Test2Sim {
     acc: Test2Acc,
     /// `fast` scheme: the vehicle step in progress ([`super::multirate`]).
     window: Window,
-    /// The inverters' DC links of `[inverter.dc_link]`, `None` for the stiff V_dc.
-    dc: Option<DcLinks>,
+    /// The inverters' DC links of `[inverter.dc_link]`, `None` for the stiff V_dc (boxed: the
+    /// default path moves a pointer, not the window accumulators).
+    dc: Option<Box<DcLinks>>,
 }
 
 /// What the first half of a Test 2 control step ([`Test2Sim::control`]) hands to the second.
@@ -138,7 +139,7 @@ impl Test2Sim {
             dc: cfg
                 .inverter
                 .dc_link
-                .map(|p| DcLinks::new(p, &cfg.scenario, ts, cfg.integrator.substeps(c.n_sub))),
+                .map(|p| Box::new(DcLinks::new(p, &cfg.scenario, ts, cfg.integrator.substeps(c.n_sub)))),
             cfg,
         })
     }
@@ -283,7 +284,7 @@ impl Test2Sim {
         let Pending2 { k, t, delta, motor_ref, i_ab, psi_ab, mut outs, fast, tau0, sc, .. } = pend;
         let v_dc = self.cfg.inverter.v_dc_v;
         // Each inverter's DC-link voltage at t_k: the link's with `[inverter.dc_link]`.
-        let v_dc_side = self.dc.as_ref().map_or([v_dc; 2], DcLinks::v_dc);
+        let v_dc_side = self.dc.as_ref().map_or([v_dc; 2], |d| d.v_dc());
         let duties = match actions {
             Some(Action2::Switch(a)) => {
                 for side in 0..2 {
