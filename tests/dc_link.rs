@@ -16,8 +16,12 @@ fn linked(controller: ControllerKind, r_b: f64) -> Test1Config {
     s.t_end_s = 0.4;
     s.load_step_s = 0.3;
     (s.window_pre_s, s.window_post_s) = s.default_windows();
-    c.inverter.dc_link =
-        Some(pmsm::DcLinkParams { battery_emf_v: 400.0, battery_resistance_ohm: r_b, capacitance_f: 500e-6 });
+    c.inverter.dc_link = Some(pmsm::DcLinkParams {
+        battery_emf_v: 400.0,
+        battery_resistance_ohm: r_b,
+        capacitance_f: 500e-6,
+        ..Default::default()
+    });
     c
 }
 
@@ -75,8 +79,12 @@ fn field_weakening_uses_the_measured_link_voltage() {
     s.load_final_nm = s.load_initial_nm;
     s.window_pre_s = [0.40, 0.45];
     s.window_post_s = [0.45, 0.5];
-    c.inverter.dc_link =
-        Some(pmsm::DcLinkParams { battery_emf_v: 400.0, battery_resistance_ohm: 0.5, capacitance_f: 500e-6 });
+    c.inverter.dc_link = Some(pmsm::DcLinkParams {
+        battery_emf_v: 400.0,
+        battery_resistance_ohm: 0.5,
+        capacitance_f: 500e-6,
+        ..Default::default()
+    });
     let (m, _) = test1::run(c).unwrap();
     let (fw, dc) = (m.field_weakening.unwrap().post, m.dc_link.unwrap().post.unwrap());
     eprintln!("{fw:?}\n{dc:?}");

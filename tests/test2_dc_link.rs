@@ -86,9 +86,12 @@ fn the_two_links_are_independent() {
 
 #[test]
 fn the_f32_controllers_and_pwm_legs_run_on_the_links() {
-    // The host f32 pair controllers sample v_dc (rounded to f32) like the f64 drives.
+    // The host f32 pair controllers measure v_dc (rounded to f32) like the f64 drives, here with
+    // the period mean.
     let mut c = linked(Scheme::Fast, 0.4);
     c.control.precision = evtraction::config::Precision::F32;
+    c.inverter.dc_link =
+        Some(pmsm::DcLinkParams { measurement: pmsm::DcMeasurement::PeriodMean, ..Default::default() });
     let (m, _) = test2::run(c).unwrap();
     assert_balances(&m, "f32");
     assert!(links(&m)[0].straight.unwrap().sag_v > 1.0);
@@ -135,4 +138,37 @@ fn off_by_default_and_validated_naming_the_field() {
     let text = evtraction::config::to_toml(&c);
     assert!(text.contains("[inverter.dc_link]") && text.contains("battery_resistance_ohm = 0.2"), "{text}");
     assert_eq!(test2::load_config(&text, &[]).unwrap(), c);
+}
+
+#[test]
+fn a_period_mean_measurement_keeps_the_paper_launch_on_track() {
+    // `test2.paper` from rest, 1 s: the pure voltage-model flux estimator at standstill is as
+    // sensitive to a voltage error as to an R_s error (1 % of R_s stalls the launch without a
+    // link), and v_dc(t_k)·S(k) misses the sag inside the period. The period's mean gives the
+    // exact volt-seconds: the launch follows the stiff link's.
+    let launch = |link: Option<pmsm::DcLinkParams>| {
+        let mut c = Test2Config::preset(Variant::Paper);
+        c.scenario.t_end_s = 1.0;
+        c.scenario.straight_window_s = [0.5, 1.0];
+        c.inverter.dc_link = link;
+        test2::run(c).unwrap().0
+    };
+    let stiff = launch(None);
+    let mean = launch(Some(pmsm::DcLinkParams {
+        measurement: pmsm::DcMeasurement::PeriodMean,
+        ..Default::default()
+    }));
+    assert_balances(&mean, "paper, period mean");
+    let (s, m) = (stiff.straight.unwrap(), mean.straight.unwrap());
+    eprintln!("v_x stiff {} m/s, linked {} m/s", s.speed_mean_mps, m.speed_mean_mps);
+    assert!(s.speed_mean_mps > 0.2 && (m.speed_mean_mps - s.speed_mean_mps).abs() < 0.02 * s.speed_mean_mps);
+    let w = links(&mean)[0].straight.unwrap();
+    assert!(w.sag_v > 1.0 && (w.sag_v - w.resistive_sag_v).abs() < 1e-3 * w.sag_v, "{w:?}");
+    // Test 1's controller samples only.
+    let t1 = evtraction::config::load_toml::<evtraction::config::Test1Config>(
+        "[inverter.dc_link]\nmeasurement = \"period_mean\"\n",
+        &[],
+    )
+    .unwrap();
+    assert_eq!(t1.validate().unwrap_err().field(), Some("inverter.dc_link.measurement"));
 }

@@ -306,6 +306,16 @@ impl<T: Real> PairDrive<T> {
         self.ctrl.set_dc_link_voltage(v_dc);
     }
 
+    /// [`Self::set_dc_link_voltage`] with the mean V̄_dc [V] of the link voltage over the period
+    /// just ended (an averaging measurement): the voltage the next update takes as applied over
+    /// it becomes v(k−1)·V̄_dc/V_dc(k−1), i.e. S(k−1)·V̄_dc (the reconstruction is linear in V_dc,
+    /// duty-cycle overrides included), and `v_dc` [V] is used from then on as above.
+    pub fn set_dc_link_voltage_mean(&mut self, mean_prev: T, v_dc: T) {
+        let f = mean_prev / self.set.v_dc_v;
+        self.v_prev = AlphaBeta { alpha: self.v_prev.alpha * f, beta: self.v_prev.beta * f };
+        self.set_dc_link_voltage(v_dc);
+    }
+
     /// Replaces the decision of the last [`Self::update`] by a PWM period whose average voltage is
     /// `v` [V] (external duty cycles): applied over [k, k+1] with or without the one-sample delay
     /// (the state pending under the delay stays pending), and the estimators' v(k) at the next
@@ -505,6 +515,13 @@ mod tests {
         let o = step(&mut d, 0.3);
         assert_ne!(o.switch, SwitchState::V0);
         assert_eq!(d.voltage(), o.switch.voltage(371.5));
+        // With the period mean: the last period's voltage rescaled to the mean, then as above.
+        d.set_dc_link_voltage_mean(365.0, 380.0);
+        let v = o.switch.voltage(371.5);
+        let f = 365.0 / 371.5;
+        assert_eq!(d.voltage(), AlphaBeta { alpha: v.alpha * f, beta: v.beta * f });
+        let o = step(&mut d, 0.3);
+        assert_eq!(d.voltage(), o.switch.voltage(380.0));
     }
 
     #[test]

@@ -11,6 +11,20 @@
 
 use serde::{Deserialize, Serialize};
 
+/// How the controller measures the link voltage for its voltage reconstruction.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DcMeasurement {
+    /// v_dc(t_k) sampled at each control instant: the voltage applied over [t_k, t_{k+1}] is
+    /// reconstructed as S(k)·v_dc(t_k) (default).
+    #[default]
+    Sample,
+    /// Test 2 only: besides v_dc(t_k), the mean of v_dc over the period just ended (an averaging
+    /// ADC), so the reconstruction of the previous period's voltage becomes S(k−1)·v̄_dc[k−1, k]:
+    /// the period's exact volt-seconds.
+    PeriodMean,
+}
+
 /// `[inverter.dc_link]`: battery and DC-link capacitor.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -21,11 +35,18 @@ pub struct DcLinkParams {
     pub battery_resistance_ohm: f64,
     /// DC-link capacitance C [F] (> 0). Default 500e-6.
     pub capacitance_f: f64,
+    /// The controller's measurement of v_dc: `"sample"` (default) or `"period_mean"`.
+    pub measurement: DcMeasurement,
 }
 
 impl Default for DcLinkParams {
     fn default() -> Self {
-        Self { battery_emf_v: 400.0, battery_resistance_ohm: 0.1, capacitance_f: 500e-6 }
+        Self {
+            battery_emf_v: 400.0,
+            battery_resistance_ohm: 0.1,
+            capacitance_f: 500e-6,
+            measurement: DcMeasurement::Sample,
+        }
     }
 }
 

@@ -36,7 +36,7 @@ pub mod nonideal;
 pub mod params;
 pub mod plant;
 
-pub use dc_link::DcLinkParams;
+pub use dc_link::{DcLinkParams, DcMeasurement};
 pub use frames::{Abc, AlphaBeta, Dq};
 pub use inverter::{InverterParams, PwmDuties, SwitchState};
 pub use math::Real;

@@ -317,6 +317,13 @@ impl<T: Real> PairUnit<T> {
         self.drive.set_dc_link_voltage(T::from_f64(v_dc as f64));
     }
 
+    /// As [`Self::set_dc_link_voltage`] with the last period's mean [V]
+    /// ([`PairDrive::set_dc_link_voltage_mean`]).
+    pub fn set_dc_link_voltage_mean(&mut self, mean_prev: f32, v_dc: f32) {
+        let c = |x: f32| T::from_f64(x as f64);
+        self.drive.set_dc_link_voltage_mean(c(mean_prev), c(v_dc));
+    }
+
     /// One control step of the pair (spec §3.7 with §2.3): per machine i_αβ = Clarke(i_a, i_b,
     /// −i_a − i_b), then [`PairDrive::update`]. Inputs are rounded to `T` once, here.
     #[inline]

@@ -20,9 +20,10 @@
 //! on the control grid: the v_dc the controllers sample.
 
 use super::config::Test2Scenario;
+use super::drives::DcSample;
 use super::metrics::reached;
 use crate::dc_link::{DcWindowAcc, DcWindowMetrics, LinkState};
-use pmsm::DcLinkParams;
+use pmsm::{DcLinkParams, DcMeasurement};
 use serde::Serialize;
 
 /// The DC links of a running Test 2 (plain data, cloned with the simulation).
@@ -34,6 +35,10 @@ pub(super) struct DcLinks {
     pub steps: (u32, f64),
     /// States of inverters A and B.
     pub link: [LinkState; 2],
+    /// ∫v_dc dt of A and B at the last control instant [V·s] (the period means).
+    v_integral_prev: [f64; 2],
+    /// Control period [s].
+    ts: f64,
     /// Straight window, right turn, left turn [s].
     windows: [[f64; 2]; 3],
     t_end: f64,
@@ -52,6 +57,8 @@ impl DcLinks {
             params,
             steps: Self::steps(&params, ts, n_sub),
             link: [link; 2],
+            v_integral_prev: [0.0; 2],
+            ts,
             windows: [s.straight_window_s, s.turn_windows_s[0], s.turn_windows_s[1]],
             t_end: s.t_end_s,
             run: [DcWindowAcc::default(); 2],
@@ -78,8 +85,24 @@ impl DcLinks {
         [self.link[0].v_dc, self.link[1].v_dc]
     }
 
+    /// What the drives measure at control instant `k` (`measurement`): v_dc(t_k), and with
+    /// `"period_mean"` (from k = 1 on) the mean over [t_{k−1}, t_k] from ∫v_dc dt.
+    pub fn sample(&self, k: u64) -> DcSample {
+        let mean = |s: usize| (self.link[s].v_integral - self.v_integral_prev[s]) / self.ts;
+        let mean_prev =
+            (self.params.measurement == DcMeasurement::PeriodMean && k > 0).then(|| [mean(0), mean(1)]);
+        DcSample { now: self.v_dc(), mean_prev }
+    }
+
+    /// Adds the link states at control instant `t` [s] to the run and the windows holding it;
+    /// `prev` are the states at the previous control instant.
+    pub fn push_period(&mut self, t: f64, prev: &[LinkState; 2]) {
+        self.v_integral_prev = [prev[0].v_integral, prev[1].v_integral];
+        self.push(t);
+    }
+
     /// Adds the link states at control instant `t` [s] to the run and the windows holding it.
-    pub fn push(&mut self, t: f64) {
+    fn push(&mut self, t: f64) {
         for side in 0..2 {
             self.run[side].push(t, &self.link[side]);
             for (w, acc) in self.windows.iter().zip(self.win[side].iter_mut()) {

@@ -110,6 +110,16 @@ pub fn pair_init(cfg: &Test2Config, side: usize) -> PairInit {
     }
 }
 
+/// What the drives measure of both inverters' DC links at a control instant t_k.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DcSample {
+    /// v_dc(t_k) of inverters A and B [V].
+    pub now: [f64; 2],
+    /// `measurement = "period_mean"`: the mean v_dc over [t_{k−1}, t_k] [V] (`None` at k = 0
+    /// and with `"sample"`).
+    pub mean_prev: Option<[f64; 2]>,
+}
+
 /// Test 2's two f32 pair controllers, one [`PairSample`] per inverter and control period.
 pub trait PairLink: Send + Sync {
     /// One control step of both inverters (A, B).
@@ -123,11 +133,12 @@ pub trait PairLink: Send + Sync {
             format!("the `{}` controller takes no external actions", self.name()),
         ))
     }
-    /// The measured DC-link voltages of inverters A and B [V] for the next step
+    /// The measured DC-link voltages of inverters A and B [V] for the next step, and with
+    /// `measurement = "period_mean"` their means over the period just ended
     /// (`[inverter.dc_link]`). A link whose frames carry no v_dc refuses it with a typed error
     /// naming `inverter.dc_link`.
-    fn set_dc_link_voltage(&mut self, v_dc: [f64; 2]) -> Result<()> {
-        let _ = v_dc;
+    fn set_dc_link_voltage(&mut self, v: DcSample) -> Result<()> {
+        let _ = v;
         Err(config_err(
             "inverter.dc_link",
             format!("the `{}` controller's sample frame carries no DC-link voltage", self.name()),
@@ -186,9 +197,13 @@ impl PairLink for HostPairF32 {
     fn override_switch(&mut self, side: usize, s: SwitchState, applied: SwitchState) -> Result<SwitchState> {
         Ok(self.units[side].override_switch(s, applied))
     }
-    fn set_dc_link_voltage(&mut self, v_dc: [f64; 2]) -> Result<()> {
-        self.units[0].set_dc_link_voltage(v_dc[0] as f32);
-        self.units[1].set_dc_link_voltage(v_dc[1] as f32);
+    fn set_dc_link_voltage(&mut self, v: DcSample) -> Result<()> {
+        for (side, u) in self.units.iter_mut().enumerate() {
+            match v.mean_prev {
+                None => u.set_dc_link_voltage(v.now[side] as f32),
+                Some(m) => u.set_dc_link_voltage_mean(m[side] as f32, v.now[side] as f32),
+            }
+        }
         Ok(())
     }
     fn name(&self) -> &'static str {
@@ -335,16 +350,21 @@ impl Drives {
         }
     }
 
-    /// The measured DC-link voltages of inverters A and B [V] for the next update
-    /// ([`PairDrive::set_dc_link_voltage`], [`PairLink::set_dc_link_voltage`]).
-    pub(super) fn set_dc_link_voltage(&mut self, v_dc: [f64; 2]) -> Result<()> {
+    /// The measured DC-link voltages of inverters A and B for the next update
+    /// ([`PairDrive::set_dc_link_voltage`] / [`PairDrive::set_dc_link_voltage_mean`],
+    /// [`PairLink::set_dc_link_voltage`]).
+    pub(super) fn set_dc_link_voltage(&mut self, v: DcSample) -> Result<()> {
         match self {
             Self::F64(d) => {
-                d[0].set_dc_link_voltage(v_dc[0]);
-                d[1].set_dc_link_voltage(v_dc[1]);
+                for (side, d) in d.iter_mut().enumerate() {
+                    match v.mean_prev {
+                        None => d.set_dc_link_voltage(v.now[side]),
+                        Some(m) => d.set_dc_link_voltage_mean(m[side], v.now[side]),
+                    }
+                }
                 Ok(())
             }
-            Self::Link { link, .. } => link.set_dc_link_voltage(v_dc),
+            Self::Link { link, .. } => link.set_dc_link_voltage(v),
         }
     }
 

@@ -47,7 +47,7 @@ pub use config::{
 };
 pub use coupled::{CoupledState, MotorElectrical, coupled_rhs, coupled_rhs_with};
 pub use dc_link::{InverterDcLink, LinkEnergy};
-pub use drives::{HostPairF32, PairLink, pair_init, pair_sample, pair_settings};
+pub use drives::{DcSample, HostPairF32, PairLink, pair_init, pair_sample, pair_settings};
 pub use metrics::{
     EnergyMetrics, InverterMetrics, LaunchMetrics, StraightMetrics, Test2Metrics, TurnMetrics,
 };

@@ -266,7 +266,7 @@ impl Test2Sim {
         };
         if let Some(dc) = &self.dc {
             // The drives sample each inverter's link voltage at t_k.
-            self.drives.set_dc_link_voltage(dc.v_dc())?;
+            self.drives.set_dc_link_voltage(dc.sample(k))?;
         }
         let outs = self.drives.update(&[inp(0), inp(1)])?;
         Ok(Pending2 { k, t, delta, v_ref, motor_ref, i_ab, psi_ab, outs, fast, tau0, sc })
@@ -306,6 +306,7 @@ impl Test2Sim {
         // With DC links the plant takes the legs and each stage's v_dc instead of `v_side`.
         let legs = [outs[0].switch, outs[1].switch];
         let mut dc = self.dc.take();
+        let link_start = dc.as_ref().map(|d| d.link);
         let (start, diag, te) = if fast {
             // 4'. The machines' period inside the vehicle step; the vehicle at the step's end.
             let start = CoupledState { motors: self.x.motors, vehicle: self.window.sample_state(tau0) };
@@ -401,8 +402,8 @@ impl Test2Sim {
         };
         self.record(k, &sample);
         self.k += 1;
-        if let Some(dc) = dc.as_mut() {
-            dc.push(self.k as f64 * self.ts);
+        if let (Some(dc), Some(prev)) = (dc.as_mut(), link_start) {
+            dc.push_period(self.k as f64 * self.ts, &prev);
         }
         self.dc = dc;
         self.check_divergence()
