@@ -1,7 +1,7 @@
 //! The DC link of `[inverter.dc_link]` (`pmsm::dc_link`, `evtraction::dc_link`) in Test 1: the
 //! energy balance with the battery, its resistance and the capacitor; the steady sag against
 //! R_b ī_dc; the controller's field weakening on the measured v_dc; off by default and refused
-//! where it is not modelled.
+//! where it is not modelled (Test 2's links: `tests/test2_dc_link.rs`).
 
 use evtraction::config::{ControllerKind, SpeedSource, Test1Config};
 use evtraction::test1;
@@ -16,8 +16,12 @@ fn linked(controller: ControllerKind, r_b: f64) -> Test1Config {
     s.t_end_s = 0.4;
     s.load_step_s = 0.3;
     (s.window_pre_s, s.window_post_s) = s.default_windows();
-    c.inverter.dc_link =
-        Some(pmsm::DcLinkParams { battery_emf_v: 400.0, battery_resistance_ohm: r_b, capacitance_f: 500e-6 });
+    c.inverter.dc_link = Some(pmsm::DcLinkParams {
+        battery_emf_v: 400.0,
+        battery_resistance_ohm: r_b,
+        capacitance_f: 500e-6,
+        ..Default::default()
+    });
     c
 }
 
@@ -67,8 +71,12 @@ fn field_weakening_uses_the_measured_link_voltage() {
     let mut c = evtraction_tests::held_test1_fw([0.40, 0.45], [0.45, 0.5]);
     c.control.fw_stator_resistance = false;
     c.control.fw_voltage_margin = 0.95;
-    c.inverter.dc_link =
-        Some(pmsm::DcLinkParams { battery_emf_v: 400.0, battery_resistance_ohm: 0.5, capacitance_f: 500e-6 });
+    c.inverter.dc_link = Some(pmsm::DcLinkParams {
+        battery_emf_v: 400.0,
+        battery_resistance_ohm: 0.5,
+        capacitance_f: 500e-6,
+        ..Default::default()
+    });
     let (m, _) = test1::run(c).unwrap();
     let (fw, dc) = (m.field_weakening.unwrap().post, m.dc_link.unwrap().post.unwrap());
     eprintln!("{fw:?}\n{dc:?}");
@@ -92,9 +100,6 @@ fn off_by_default_and_refused_where_not_modelled() {
     let c: Test1Config =
         evtraction::config::load_toml("[inverter]\ndead_time_s = 1e-6\n[inverter.dc_link]\n", &[]).unwrap();
     assert!(c.validate().unwrap_err().to_string().contains("inverter.dc_link"));
-    let mut t2 = evtraction::test2::Test2Config::default();
-    t2.inverter.dc_link = Some(pmsm::DcLinkParams::default());
-    assert!(t2.validate().unwrap_err().to_string().contains("inverter.dc_link"));
     // A config with the link prints it and reloads to itself.
     let c: Test1Config =
         evtraction::config::load_toml("[inverter.dc_link]\nbattery_resistance_ohm = 0.2\n", &[]).unwrap();

@@ -297,6 +297,25 @@ impl<T: Real> PairDrive<T> {
         }
     }
 
+    /// The measured DC-link voltage V_dc [V] (a DC link with dynamics), from the next
+    /// [`Self::update`] on: the voltage that update reconstructs for the estimators,
+    /// v(k) = S(k)·V_dc, and the controller's field-weakening limit
+    /// ([`DriveController::set_dc_link_voltage`]). Without a call, [`PairSettings::v_dc_v`].
+    pub fn set_dc_link_voltage(&mut self, v_dc: T) {
+        self.set.v_dc_v = v_dc;
+        self.ctrl.set_dc_link_voltage(v_dc);
+    }
+
+    /// [`Self::set_dc_link_voltage`] with the mean V̄_dc [V] of the link voltage over the period
+    /// just ended (an averaging measurement): the voltage the next update takes as applied over
+    /// it becomes v(k−1)·V̄_dc/V_dc(k−1), i.e. S(k−1)·V̄_dc (the reconstruction is linear in V_dc,
+    /// duty-cycle overrides included), and `v_dc` [V] is used from then on as above.
+    pub fn set_dc_link_voltage_mean(&mut self, mean_prev: T, v_dc: T) {
+        let f = mean_prev / self.set.v_dc_v;
+        self.v_prev = AlphaBeta { alpha: self.v_prev.alpha * f, beta: self.v_prev.beta * f };
+        self.set_dc_link_voltage(v_dc);
+    }
+
     /// Replaces the decision of the last [`Self::update`] by a PWM period whose average voltage is
     /// `v` [V] (external duty cycles): applied over [k, k+1] with or without the one-sample delay
     /// (the state pending under the delay stays pending), and the estimators' v(k) at the next
@@ -483,6 +502,26 @@ mod tests {
         // The shared inverter applies the master's decision to both machines.
         let o = d.update(&PairInputs::default());
         assert_eq!(d.voltage(), o.switch.voltage(T::from_f64(400.0)));
+    }
+
+    /// A measured DC-link voltage replaces `v_dc_v` in the voltage the next update reconstructs.
+    #[test]
+    fn the_measured_link_voltage_sets_the_reconstructed_voltage() {
+        let mut d = drive::<f64>(0);
+        let o = step(&mut d, 0.3);
+        assert_ne!(o.switch, SwitchState::V0);
+        assert_eq!(d.voltage(), o.switch.voltage(400.0));
+        d.set_dc_link_voltage(371.5);
+        let o = step(&mut d, 0.3);
+        assert_ne!(o.switch, SwitchState::V0);
+        assert_eq!(d.voltage(), o.switch.voltage(371.5));
+        // With the period mean: the last period's voltage rescaled to the mean, then as above.
+        d.set_dc_link_voltage_mean(365.0, 380.0);
+        let v = o.switch.voltage(371.5);
+        let f = 365.0 / 371.5;
+        assert_eq!(d.voltage(), AlphaBeta { alpha: v.alpha * f, beta: v.beta * f });
+        let o = step(&mut d, 0.3);
+        assert_eq!(d.voltage(), o.switch.voltage(380.0));
     }
 
     #[test]

@@ -18,17 +18,22 @@
 //! Energy balance (vehicle §6.5 #10 extended to the electrical side): DC-link energy
 //! E_dc = Σ∫(3/2)v·i_i dt (= ∫V_dc i_dc dt, motor spec §2.1) = E_cu + ΔW_mag + E_drive with
 //! W_mag = (3/2)(½L_d i_d² + ½L_q i_q²) per machine, and E_drive = ΔE_kin + E_diss (vehicle).
+//! With `[inverter.dc_link]` (off by default) each inverter's V_dc is the state v_dc of its own
+//! battery and capacitor, integrated with its two machines (room `dc_link` below); the
+//! balance above still holds with v_dc in place of V_dc.
 //!
 //! Rooms: `config` ([`Test2Config`] and its validation), `coupled` (the coupled ODE
 //! [`coupled_rhs`] and its RK4 step), `signals` (the trace schema [`SIGNALS`] and the row builder
 //! [`Test2Row`]), `metrics` ([`Test2Metrics`] and their accumulators), `swing` (the swing-mode
-//! frequency and growth of each pair), `drives` (the two drives in f64, or in f32 behind a
+//! frequency and growth of each pair), `dc_link` (the inverters' DC links, their metrics and
+//! energy balance), `drives` (the two drives in f64, or in f32 behind a
 //! [`PairLink`]: `control.precision = "f32"` and the processor-in-the-loop target), `multirate` (the `fast` scheme's vehicle step H with the
 //! machines sub-stepped inside, [`crate::integrator`]), `sim` ([`Test2Sim`]: the control step and
 //! its recorder).
 
 mod config;
 mod coupled;
+mod dc_link;
 mod drives;
 mod metrics;
 mod multirate;
@@ -41,7 +46,8 @@ pub use config::{
     Test2Output, Test2Scenario, Variant, load_config, speed_loop_inertia_kgm2,
 };
 pub use coupled::{CoupledState, MotorElectrical, coupled_rhs, coupled_rhs_with};
-pub use drives::{HostPairF32, PairLink, pair_init, pair_sample, pair_settings};
+pub use dc_link::{InverterDcLink, LinkEnergy};
+pub use drives::{DcSample, HostPairF32, PairLink, pair_init, pair_sample, pair_settings};
 pub use metrics::{
     EnergyMetrics, InverterMetrics, LaunchMetrics, StraightMetrics, Test2Metrics, TurnMetrics,
 };
