@@ -5,6 +5,7 @@
 
 use crate::convert::config_text;
 use crate::errors::{config_error, engine_error, guarded};
+use crate::pool::Pool;
 use crate::snapshot::{Held, Snapshot, wrong_kind};
 use evtraction::external::env::{
     EnvSettings, GymEnv, OBS1_NAMES, OBS2_NAMES, StepResult, Test1Env, Test2Env,
@@ -13,8 +14,12 @@ use evtraction::external::{Action, Action2, SwitchState, TEST2_OBS_NAMES, Test1O
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict};
-use rayon::prelude::*;
 use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::sync::Mutex;
+
+/// Environments per block of a vector call (the unit a pool thread claims): small enough that a
+/// descheduled worker holds up little, large enough that claiming costs nothing.
+const BLOCK_ENVS: usize = 4;
 
 /// Rows kept for `render()` (the last window).
 const WINDOW: usize = 1000;
@@ -488,12 +493,13 @@ impl Slot {
 ///
 /// The observations, rewards and flags are written by the stepping loop straight into numpy
 /// arrays allocated before the GIL is released (no intermediate buffers, no per-environment
-/// Python objects); with ``threads > 1`` each worker steps and writes its own block of
+/// Python objects); with ``threads > 1`` each thread of the core's own [`Pool`] (the calling
+/// thread and ``threads − 1`` persistent workers) steps and writes its own fixed block of
 /// environments.
 #[pyclass(module = "evtraction_rs")]
 pub(crate) struct VecEnvCore {
     slots: Vec<Slot>,
-    threads: usize,
+    pool: Pool,
     kind: Kind,
     obs_len: usize,
     /// Nanoseconds spent in the Rust stepping loop (without the GIL) since construction.
@@ -553,7 +559,7 @@ impl VecEnvCore {
         Ok(Self {
             obs_len: one.obs_len(),
             slots: vec![Slot { env: one, needs_reset: false, seed: 0 }; num_envs],
-            threads: thread_count(threads, num_envs),
+            pool: Pool::new(thread_count(threads, num_envs).min(num_envs), num_envs.div_ceil(BLOCK_ENVS)),
             kind,
             native_ns: 0,
         })
@@ -574,7 +580,7 @@ impl VecEnvCore {
     /// Worker threads in use (1: the calling thread alone).
     #[getter]
     fn threads(&self) -> usize {
-        self.threads
+        self.pool.threads()
     }
 
     /// Seconds spent in the native stepping loop (GIL released) since construction: with the
@@ -593,10 +599,10 @@ impl VecEnvCore {
                 format!("{} seeds for {} envs", seeds.len(), self.slots.len()),
             ));
         }
-        let (slots, threads) = (&mut self.slots, self.threads);
+        let (slots, pool) = (&mut self.slots, &self.pool);
         let r = py.detach(|| {
             catch_unwind(AssertUnwindSafe(|| -> evtraction::Result<()> {
-                for_each(slots, threads, |i, s| {
+                for_each(slots, pool, |i, s| {
                     s.env.reset(seeds[i])?;
                     s.seed = seeds[i];
                     s.needs_reset = false;
@@ -640,35 +646,28 @@ impl VecEnvCore {
                     trunc.as_slice_mut().expect("contiguous"),
                 )
             };
-            let (slots, threads) = (&mut self.slots, self.threads);
+            let (slots, pool) = (&mut self.slots, &self.pool);
             let t0 = std::time::Instant::now();
             let res = py.detach(|| {
                 catch_unwind(AssertUnwindSafe(|| -> evtraction::Result<()> {
-                    let block = |s: &mut [Slot],
-                                 a: &[Act],
-                                 o: &mut [f32],
-                                 r: &mut [f64],
-                                 te: &mut [bool],
-                                 tr: &mut [bool]|
-                     -> evtraction::Result<()> {
-                        for (i, s) in s.iter_mut().enumerate() {
-                            s.step(a[i], &mut o[i * l..(i + 1) * l], &mut r[i], &mut te[i], &mut tr[i])?;
+                    let c = n.div_ceil(pool.blocks());
+                    let blocks: Vec<Mutex<Block<'_>>> = slots
+                        .chunks_mut(c)
+                        .zip(acts.chunks(c))
+                        .zip(o.chunks_mut(c * l))
+                        .zip(r.chunks_mut(c))
+                        .zip(te.chunks_mut(c))
+                        .zip(tr.chunks_mut(c))
+                        .map(|(((((s, a), o), r), te), tr)| {
+                            Mutex::new(Block { s, a, o, r, te, tr, res: Ok(()) })
+                        })
+                        .collect();
+                    pool.run(&|b| {
+                        if let Some(m) = blocks.get(b) {
+                            m.lock().unwrap_or_else(|e| e.into_inner()).run(l);
                         }
-                        Ok(())
-                    };
-                    if threads > 1 && n > 1 {
-                        let c = n.div_ceil(threads);
-                        slots
-                            .par_chunks_mut(c)
-                            .zip(acts.par_chunks(c))
-                            .zip(o.par_chunks_mut(c * l))
-                            .zip(r.par_chunks_mut(c))
-                            .zip(te.par_chunks_mut(c))
-                            .zip(tr.par_chunks_mut(c))
-                            .try_for_each(|(((((s, a), o), r), te), tr)| block(s, a, o, r, te, tr))
-                    } else {
-                        block(slots, &acts, o, r, te, tr)
-                    }
+                    });
+                    blocks.into_iter().try_for_each(|m| m.into_inner().unwrap_or_else(|e| e.into_inner()).res)
                 }))
             });
             self.native_ns += t0.elapsed().as_nanos() as u64;
@@ -764,18 +763,49 @@ fn duty_array<'py>(py: Python<'py>, a: &Bound<'py, PyAny>) -> PyResult<numpy::Py
     }
 }
 
-/// Runs `f(i, slot)` over every environment, split over `threads` rayon workers (`1`: inline).
+/// One thread's share of a vector step: its environments, their actions and result rows.
+struct Block<'a> {
+    s: &'a mut [Slot],
+    a: &'a [Act],
+    o: &'a mut [f32],
+    r: &'a mut [f64],
+    te: &'a mut [bool],
+    tr: &'a mut [bool],
+    /// The first error of the block (the environments after it are not stepped).
+    res: evtraction::Result<()>,
+}
+
+impl Block<'_> {
+    /// Steps the block's environments in order; `l` is the observation length.
+    fn run(&mut self, l: usize) {
+        self.res = self.s.iter_mut().enumerate().try_for_each(|(i, s)| {
+            s.step(
+                self.a[i],
+                &mut self.o[i * l..(i + 1) * l],
+                &mut self.r[i],
+                &mut self.te[i],
+                &mut self.tr[i],
+            )
+        });
+    }
+}
+
+/// Runs `f(i, slot)` over every environment, in blocks over the pool's threads; the first error
+/// in environment order is returned.
 fn for_each(
     envs: &mut [Slot],
-    threads: usize,
+    pool: &Pool,
     f: impl Fn(usize, &mut Slot) -> evtraction::Result<()> + Sync,
 ) -> evtraction::Result<()> {
-    if threads > 1 && envs.len() > 1 {
-        let chunk = envs.len().div_ceil(threads);
-        envs.par_chunks_mut(chunk)
-            .enumerate()
-            .try_for_each(|(c, es)| es.iter_mut().enumerate().try_for_each(|(j, e)| f(c * chunk + j, e)))
-    } else {
-        envs.iter_mut().enumerate().try_for_each(|(i, e)| f(i, e))
-    }
+    let chunk = envs.len().div_ceil(pool.blocks());
+    let blocks: Vec<Mutex<(&mut [Slot], evtraction::Result<()>)>> =
+        envs.chunks_mut(chunk).map(|es| Mutex::new((es, Ok(())))).collect();
+    pool.run(&|c| {
+        if let Some(m) = blocks.get(c) {
+            let mut g = m.lock().unwrap_or_else(|e| e.into_inner());
+            let (es, res) = &mut *g;
+            *res = es.iter_mut().enumerate().try_for_each(|(j, e)| f(c * chunk + j, e));
+        }
+    });
+    blocks.into_iter().try_for_each(|m| m.into_inner().unwrap_or_else(|e| e.into_inner()).1)
 }

@@ -10,6 +10,7 @@
 mod convert;
 mod envs;
 mod errors;
+mod pool;
 mod result;
 mod simulation;
 mod snapshot;

@@ -1,0 +1,266 @@
+//! `Pool`: the persistent worker threads of one `VecEnvCore`.
+//!
+//! A vector step is short (tens of µs for 64 environments), so handing it to a general pool whose
+//! workers sleep between calls costs as much as it saves: waking a parked thread takes a futex
+//! round trip while the calling thread only waits. Here the calling thread works too. A call
+//! splits its work into a fixed number of blocks; the calling thread and the workers claim blocks
+//! from one atomic counter until none is left, so a worker that the OS has descheduled (a loaded
+//! machine) delays a call by at most the one block it holds, never by its share. Between calls
+//! a worker spins for [`SPIN`] (the time an agent usually needs to choose the next actions), then
+//! parks; the pool costs no CPU while the environments are idle.
+//!
+//! Which thread runs a block depends on timing, but a block is always run exactly once and every
+//! environment is stepped by one thread, in its own order, writing only its own results:
+//! results are the same bits with any number of threads. A panic in a worker is carried back and
+//! resumed on the calling thread.
+
+use std::any::Any;
+use std::cell::UnsafeCell;
+use std::panic::{AssertUnwindSafe, catch_unwind, resume_unwind};
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
+use std::sync::{Arc, Condvar, Mutex};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+/// How long an idle worker spins for the next call before it parks.
+const SPIN: Duration = Duration::from_micros(200);
+
+/// The job of one call: block `b` runs `job(b)`. Erased lifetime: [`Pool::run`] does not return
+/// before every block has been run, and a worker reads the job only while holding an unfinished
+/// block of its call.
+type Job = *const (dyn Fn(usize) + Sync);
+
+struct Shared {
+    /// Blocks per call.
+    blocks: usize,
+    /// Incremented once per call (and once at shutdown); wakes the workers.
+    epoch: AtomicU64,
+    /// The current call's job (written before `next` is reset, read after a block is claimed).
+    job: UnsafeCell<Option<Job>>,
+    /// The next block to claim in the current call (≥ `blocks`: none left).
+    next: AtomicUsize,
+    /// Blocks of the current call that have been run.
+    finished: AtomicUsize,
+    /// Workers parked (or about to park) on `wake`.
+    sleepers: AtomicUsize,
+    stop: AtomicBool,
+    lock: Mutex<()>,
+    wake: Condvar,
+    /// The first panic of a worker in the current call.
+    panic: Mutex<Option<Box<dyn Any + Send>>>,
+}
+
+// SAFETY: `job` is written only by the calling thread between calls (every block finished, so no
+// thread reads it), before `next` is reset with SeqCst; a thread reads it only after claiming a
+// block below `blocks` from that reset counter, i.e. while the call it belongs to is in progress.
+// The job itself is `Sync`.
+unsafe impl Sync for Shared {}
+unsafe impl Send for Shared {}
+
+/// `threads − 1` persistent workers beside the calling thread, for calls of `blocks` blocks.
+pub(crate) struct Pool {
+    shared: Arc<Shared>,
+    workers: Vec<JoinHandle<()>>,
+}
+
+impl Pool {
+    /// A pool of `threads` (≥ 1; 1 runs everything on the calling thread, with no worker) for
+    /// calls of `blocks` (≥ 1) blocks each.
+    pub(crate) fn new(threads: usize, blocks: usize) -> Self {
+        let shared = Arc::new(Shared {
+            blocks: blocks.max(1),
+            epoch: AtomicU64::new(0),
+            job: UnsafeCell::new(None),
+            next: AtomicUsize::new(usize::MAX),
+            finished: AtomicUsize::new(0),
+            sleepers: AtomicUsize::new(0),
+            stop: AtomicBool::new(false),
+            lock: Mutex::new(()),
+            wake: Condvar::new(),
+            panic: Mutex::new(None),
+        });
+        let workers = (1..threads.max(1))
+            .map(|w| {
+                let s = Arc::clone(&shared);
+                std::thread::Builder::new()
+                    .name(format!("evtraction-env-{w}"))
+                    .spawn(move || worker(&s))
+                    .expect("spawning an environment worker thread")
+            })
+            .collect();
+        Self { shared, workers }
+    }
+
+    /// Threads in all, the calling one included.
+    pub(crate) fn threads(&self) -> usize {
+        self.workers.len() + 1
+    }
+
+    /// Blocks per call.
+    pub(crate) fn blocks(&self) -> usize {
+        self.shared.blocks
+    }
+
+    /// Runs `job(b)` once for every block `b` in `0..blocks()`, on the calling thread and the
+    /// workers; returns when all have been run. The first panic of a block is resumed here.
+    pub(crate) fn run(&self, job: &(dyn Fn(usize) + Sync)) {
+        let s = &*self.shared;
+        if self.workers.is_empty() {
+            (0..s.blocks).for_each(job);
+            return;
+        }
+        // SAFETY: only the lifetime is erased; `run` waits below until every block has been run,
+        // after which no thread reads the pointer (see `Shared`), before `job` goes out of scope.
+        let erased: Job = unsafe { std::mem::transmute::<&(dyn Fn(usize) + Sync), Job>(job) };
+        // SAFETY: every block of the previous call has finished, so no thread reads `job` now.
+        unsafe { *s.job.get() = Some(erased) };
+        s.finished.store(0, Ordering::SeqCst);
+        s.next.store(0, Ordering::SeqCst);
+        s.epoch.fetch_add(1, Ordering::SeqCst);
+        if s.sleepers.load(Ordering::SeqCst) > 0 {
+            let _g = s.lock.lock().unwrap_or_else(|e| e.into_inner());
+            s.wake.notify_all();
+        }
+        claim_blocks(s, job);
+        let mut spins = 0u32;
+        while s.finished.load(Ordering::Acquire) < s.blocks {
+            spins = spins.wrapping_add(1);
+            if spins.is_multiple_of(1024) {
+                std::thread::yield_now();
+            } else {
+                std::hint::spin_loop();
+            }
+        }
+        let theirs = s.panic.lock().unwrap_or_else(|e| e.into_inner()).take();
+        if let Some(p) = theirs {
+            resume_unwind(p);
+        }
+    }
+}
+
+impl Drop for Pool {
+    fn drop(&mut self) {
+        let s = &*self.shared;
+        s.stop.store(true, Ordering::SeqCst);
+        s.epoch.fetch_add(1, Ordering::SeqCst);
+        {
+            let _g = s.lock.lock().unwrap_or_else(|e| e.into_inner());
+            s.wake.notify_all();
+        }
+        for w in self.workers.drain(..) {
+            let _ = w.join();
+        }
+    }
+}
+
+/// Claims and runs blocks of the current call until none is left: `run(b)` for each claimed
+/// block `b`. A block's panic is recorded (the first one) and the block still counts as run, so
+/// the call ends.
+fn claim_blocks(s: &Shared, run: impl Fn(usize)) {
+    loop {
+        let b = s.next.fetch_add(1, Ordering::SeqCst);
+        if b >= s.blocks {
+            return;
+        }
+        if let Err(p) = catch_unwind(AssertUnwindSafe(|| run(b))) {
+            s.panic.lock().unwrap_or_else(|e| e.into_inner()).get_or_insert(p);
+        }
+        s.finished.fetch_add(1, Ordering::Release);
+    }
+}
+
+/// A worker: waits for each new epoch (spinning, then parked) and claims blocks of the call.
+fn worker(s: &Shared) {
+    let mut seen = 0;
+    loop {
+        seen = wait_for_epoch(s, seen);
+        if s.stop.load(Ordering::SeqCst) {
+            return;
+        }
+        claim_blocks(s, |b| {
+            // SAFETY: block `b` of the call in progress is held and not yet finished, so the
+            // calling thread is still inside `run` and the job it wrote before resetting `next`
+            // is alive; the pointer is read only now, after the claim.
+            let job = unsafe { (*s.job.get()).expect("a job is set before its blocks") };
+            // SAFETY: see above.
+            unsafe { (*job)(b) }
+        });
+    }
+}
+
+/// Spins up to [`SPIN`] for `epoch` to move on from `seen`, then parks; returns the new epoch.
+fn wait_for_epoch(s: &Shared, seen: u64) -> u64 {
+    let start = Instant::now();
+    let mut i = 0u32;
+    loop {
+        let e = s.epoch.load(Ordering::Acquire);
+        if e != seen {
+            return e;
+        }
+        i = i.wrapping_add(1);
+        if i.is_multiple_of(256) && start.elapsed() > SPIN {
+            break;
+        }
+        std::hint::spin_loop();
+    }
+    let mut g = s.lock.lock().unwrap_or_else(|e| e.into_inner());
+    s.sleepers.fetch_add(1, Ordering::SeqCst);
+    let e = loop {
+        let e = s.epoch.load(Ordering::SeqCst);
+        if e != seen {
+            break e;
+        }
+        g = s.wake.wait(g).unwrap_or_else(|e| e.into_inner());
+    };
+    s.sleepers.fetch_sub(1, Ordering::SeqCst);
+    drop(g);
+    e
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::atomic::AtomicU32;
+
+    #[test]
+    fn every_block_runs_once_per_call() {
+        for threads in 1..=4 {
+            let pool = Pool::new(threads, 7);
+            let hits: Vec<AtomicU32> = (0..7).map(|_| AtomicU32::new(0)).collect();
+            for call in 0..2_000u32 {
+                if call == 1_000 {
+                    // Long enough for the workers to park: the next call must wake them.
+                    std::thread::sleep(Duration::from_millis(5));
+                }
+                pool.run(&|b| {
+                    hits[b].fetch_add(1, Ordering::Relaxed);
+                });
+            }
+            assert!(hits.iter().all(|h| h.load(Ordering::Relaxed) == 2_000), "threads = {threads}");
+        }
+    }
+
+    #[test]
+    fn a_call_made_before_the_workers_first_run_is_not_lost() {
+        for _ in 0..200 {
+            let pool = Pool::new(3, 5);
+            let n = AtomicU32::new(0);
+            pool.run(&|_| {
+                n.fetch_add(1, Ordering::Relaxed);
+            });
+            assert_eq!(n.load(Ordering::Relaxed), 5);
+        }
+    }
+
+    #[test]
+    fn a_worker_panic_reaches_the_caller_and_the_pool_goes_on() {
+        let pool = Pool::new(2, 4);
+        let r = catch_unwind(AssertUnwindSafe(|| pool.run(&|b| assert!(b != 1, "block 1 fails"))));
+        assert!(r.is_err());
+        let n = AtomicU32::new(0);
+        pool.run(&|_| {
+            n.fetch_add(1, Ordering::Relaxed);
+        });
+        assert_eq!(n.load(Ordering::Relaxed), 4);
+    }
+}
