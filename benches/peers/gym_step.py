@@ -90,7 +90,8 @@ def main() -> None:
         for sel in (True, False):
             print(json.dumps(vector(a.vec_steps, 64, th, sel)), flush=True)
     # RK4 x 2 per period (10 µs) is already more accurate than GEM's scipy solver (PERFORMANCE.md).
-    print(json.dumps(vector(a.vec_steps, 64, 1, False, n_sub=2)), flush=True)
+    for th in (1, 2):
+        print(json.dumps(vector(a.vec_steps, 64, th, False, n_sub=2)), flush=True)
     print(json.dumps(snapshot(50_000)), flush=True)
 
 
