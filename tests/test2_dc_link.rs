@@ -52,7 +52,8 @@ fn each_link_balances_and_sags_by_r_b_times_its_mean_current_in_both_schemes() {
             assert!((w.sag_v - w.resistive_sag_v - w.capacitor_term_v).abs() < 1e-9 * w.sag_v, "{w:?}");
             assert!((w.sag_v - w.resistive_sag_v).abs() < 1e-3 * w.sag_v, "{w:?}");
             // v_dc moves: the switching ripple on top of the sag.
-            assert!(w.v_dc_ripple_std_v > 1.0 && w.v_dc_max_v - w.v_dc_min_v > 5.0, "{w:?}");
+            // (HS straight, period-mean measurement: σ ≈ 1.0 V, range ≈ 4.7 V.)
+            assert!(w.v_dc_ripple_std_v > 0.5 && w.v_dc_max_v - w.v_dc_min_v > 2.0, "{w:?}");
             assert!(d.run.unwrap().v_dc_min_v < w.v_dc_mean_v);
             mean_current.push(w.i_dc_mean_a);
         }
@@ -159,6 +160,10 @@ fn a_period_mean_measurement_keeps_the_paper_launch_on_track() {
         ..Default::default()
     }));
     assert_balances(&mean, "paper, period mean");
+    // The default measurement ("auto") is the period mean in Test 2: the same run, bit for bit.
+    let auto = launch(Some(pmsm::DcLinkParams::default()));
+    assert_eq!(format!("{:?}", auto.straight), format!("{:?}", mean.straight));
+    assert_eq!(format!("{:?}", links(&auto)), format!("{:?}", links(&mean)));
     let (s, m) = (stiff.straight.unwrap(), mean.straight.unwrap());
     eprintln!("v_x stiff {} m/s, linked {} m/s", s.speed_mean_mps, m.speed_mean_mps);
     assert!(s.speed_mean_mps > 0.2 && (m.speed_mean_mps - s.speed_mean_mps).abs() < 0.02 * s.speed_mean_mps);

@@ -15,9 +15,12 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum DcMeasurement {
-    /// v_dc(t_k) sampled at each control instant: the voltage applied over [t_k, t_{k+1}] is
-    /// reconstructed as S(k)·v_dc(t_k) (default).
+    /// The scenario's own choice (default): `Sample` in Test 1 (its only mode), `PeriodMean` in
+    /// Test 2, whose paper launch stalls on the sample alone (docs/INVERTER.md).
     #[default]
+    Auto,
+    /// v_dc(t_k) sampled at each control instant: the voltage applied over [t_k, t_{k+1}] is
+    /// reconstructed as S(k)·v_dc(t_k).
     Sample,
     /// Test 2 only: besides v_dc(t_k), the mean of v_dc over the period just ended (an averaging
     /// ADC), so the reconstruction of the previous period's voltage becomes S(k−1)·v̄_dc[k−1, k]:
@@ -35,7 +38,8 @@ pub struct DcLinkParams {
     pub battery_resistance_ohm: f64,
     /// DC-link capacitance C [F] (> 0). Default 500e-6.
     pub capacitance_f: f64,
-    /// The controller's measurement of v_dc: `"sample"` (default) or `"period_mean"`.
+    /// The controller's measurement of v_dc: `"auto"` (default: the scenario's), `"sample"` or
+    /// `"period_mean"`.
     pub measurement: DcMeasurement,
 }
 
@@ -45,7 +49,7 @@ impl Default for DcLinkParams {
             battery_emf_v: 400.0,
             battery_resistance_ohm: 0.1,
             capacitance_f: 500e-6,
-            measurement: DcMeasurement::Sample,
+            measurement: DcMeasurement::Auto,
         }
     }
 }

@@ -607,7 +607,7 @@ impl Test1Config {
             ));
         }
         self.integrator.validate_fields()?;
-        if self.inverter.dc_link.is_some_and(|d| d.measurement != pmsm::DcMeasurement::Sample) {
+        if self.inverter.dc_link.is_some_and(|d| d.measurement == pmsm::DcMeasurement::PeriodMean) {
             return Err(config_err(
                 "inverter.dc_link.measurement",
                 "Test 1's controller samples v_dc at the control instant only: must be \"sample\"",

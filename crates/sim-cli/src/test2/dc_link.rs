@@ -86,11 +86,11 @@ impl DcLinks {
     }
 
     /// What the drives measure at control instant `k` (`measurement`): v_dc(t_k), and with
-    /// `"period_mean"` (from k = 1 on) the mean over [t_{k−1}, t_k] from ∫v_dc dt.
+    /// `"period_mean"` or `"auto"` (from k = 1 on) the mean over [t_{k−1}, t_k] from ∫v_dc dt.
     pub fn sample(&self, k: u64) -> DcSample {
         let mean = |s: usize| (self.link[s].v_integral - self.v_integral_prev[s]) / self.ts;
         let mean_prev =
-            (self.params.measurement == DcMeasurement::PeriodMean && k > 0).then(|| [mean(0), mean(1)]);
+            (self.params.measurement != DcMeasurement::Sample && k > 0).then(|| [mean(0), mean(1)]);
         DcSample { now: self.v_dc(), mean_prev }
     }
 
