@@ -164,6 +164,7 @@ fn a_period_mean_measurement_keeps_the_paper_launch_on_track() {
     let auto = launch(Some(pmsm::DcLinkParams::default()));
     assert_eq!(format!("{:?}", auto.straight), format!("{:?}", mean.straight));
     assert_eq!(format!("{:?}", links(&auto)), format!("{:?}", links(&mean)));
+    assert_eq!(auto.trace_sha256, mean.trace_sha256);
     let (s, m) = (stiff.straight.unwrap(), mean.straight.unwrap());
     eprintln!("v_x stiff {} m/s, linked {} m/s", s.speed_mean_mps, m.speed_mean_mps);
     assert!(s.speed_mean_mps > 0.2 && (m.speed_mean_mps - s.speed_mean_mps).abs() < 0.02 * s.speed_mean_mps);

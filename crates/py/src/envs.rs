@@ -15,7 +15,6 @@ use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArra
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict};
 use std::panic::{AssertUnwindSafe, catch_unwind};
-use std::sync::Mutex;
 
 /// Environments per block of a vector call (the unit a pool thread claims): small enough that a
 /// descheduled worker holds up little, large enough that claiming costs nothing.
@@ -602,11 +601,15 @@ impl VecEnvCore {
         let (slots, pool) = (&mut self.slots, &self.pool);
         let r = py.detach(|| {
             catch_unwind(AssertUnwindSafe(|| -> evtraction::Result<()> {
-                for_each(slots, pool, |i, s| {
-                    s.env.reset(seeds[i])?;
-                    s.seed = seeds[i];
-                    s.needs_reset = false;
-                    Ok(())
+                let c = slots.len().div_ceil(pool.blocks());
+                let parts: Vec<(&mut [Slot], &[u64])> = slots.chunks_mut(c).zip(seeds.chunks(c)).collect();
+                pool.run_parts(parts, |(es, seeds)| {
+                    es.iter_mut().zip(seeds.iter()).try_for_each(|(s, &seed)| {
+                        s.env.reset(seed)?;
+                        s.seed = seed;
+                        s.needs_reset = false;
+                        Ok(())
+                    })
                 })
             }))
         });
@@ -651,23 +654,16 @@ impl VecEnvCore {
             let res = py.detach(|| {
                 catch_unwind(AssertUnwindSafe(|| -> evtraction::Result<()> {
                     let c = n.div_ceil(pool.blocks());
-                    let blocks: Vec<Mutex<Block<'_>>> = slots
+                    let blocks: Vec<Block<'_>> = slots
                         .chunks_mut(c)
                         .zip(acts.chunks(c))
                         .zip(o.chunks_mut(c * l))
                         .zip(r.chunks_mut(c))
                         .zip(te.chunks_mut(c))
                         .zip(tr.chunks_mut(c))
-                        .map(|(((((s, a), o), r), te), tr)| {
-                            Mutex::new(Block { s, a, o, r, te, tr, res: Ok(()) })
-                        })
+                        .map(|(((((s, a), o), r), te), tr)| Block { s, a, o, r, te, tr })
                         .collect();
-                    pool.run(&|b| {
-                        if let Some(m) = blocks.get(b) {
-                            m.lock().unwrap_or_else(|e| e.into_inner()).run(l);
-                        }
-                    });
-                    blocks.into_iter().try_for_each(|m| m.into_inner().unwrap_or_else(|e| e.into_inner()).res)
+                    pool.run_parts(blocks, |b| b.run(l))
                 }))
             });
             self.native_ns += t0.elapsed().as_nanos() as u64;
@@ -771,14 +767,13 @@ struct Block<'a> {
     r: &'a mut [f64],
     te: &'a mut [bool],
     tr: &'a mut [bool],
-    /// The first error of the block (the environments after it are not stepped).
-    res: evtraction::Result<()>,
 }
 
 impl Block<'_> {
-    /// Steps the block's environments in order; `l` is the observation length.
-    fn run(&mut self, l: usize) {
-        self.res = self.s.iter_mut().enumerate().try_for_each(|(i, s)| {
+    /// Steps the block's environments in order (stopping at the first error); `l` is the
+    /// observation length.
+    fn run(&mut self, l: usize) -> evtraction::Result<()> {
+        self.s.iter_mut().enumerate().try_for_each(|(i, s)| {
             s.step(
                 self.a[i],
                 &mut self.o[i * l..(i + 1) * l],
@@ -786,26 +781,6 @@ impl Block<'_> {
                 &mut self.te[i],
                 &mut self.tr[i],
             )
-        });
+        })
     }
-}
-
-/// Runs `f(i, slot)` over every environment, in blocks over the pool's threads; the first error
-/// in environment order is returned.
-fn for_each(
-    envs: &mut [Slot],
-    pool: &Pool,
-    f: impl Fn(usize, &mut Slot) -> evtraction::Result<()> + Sync,
-) -> evtraction::Result<()> {
-    let chunk = envs.len().div_ceil(pool.blocks());
-    let blocks: Vec<Mutex<(&mut [Slot], evtraction::Result<()>)>> =
-        envs.chunks_mut(chunk).map(|es| Mutex::new((es, Ok(())))).collect();
-    pool.run(&|c| {
-        if let Some(m) = blocks.get(c) {
-            let mut g = m.lock().unwrap_or_else(|e| e.into_inner());
-            let (es, res) = &mut *g;
-            *res = es.iter_mut().enumerate().try_for_each(|(j, e)| f(c * chunk + j, e));
-        }
-    });
-    blocks.into_iter().try_for_each(|m| m.into_inner().unwrap_or_else(|e| e.into_inner()).1)
 }

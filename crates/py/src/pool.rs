@@ -71,7 +71,7 @@ impl Pool {
             blocks: blocks.max(1),
             epoch: AtomicU64::new(0),
             job: UnsafeCell::new(None),
-            next: AtomicUsize::new(usize::MAX),
+            next: AtomicUsize::new(blocks.max(1)),
             finished: AtomicUsize::new(0),
             sleepers: AtomicUsize::new(0),
             stop: AtomicBool::new(false),
@@ -135,6 +135,28 @@ impl Pool {
         if let Some(p) = theirs {
             resume_unwind(p);
         }
+    }
+}
+
+impl Pool {
+    /// Runs `f(part)` once for every element of `parts` (at most [`Pool::blocks`] of them: part
+    /// `b` is block `b`) and returns the first error in part order.
+    pub(crate) fn run_parts<P: Send, E: Send>(
+        &self,
+        parts: Vec<P>,
+        f: impl Fn(&mut P) -> Result<(), E> + Sync,
+    ) -> Result<(), E> {
+        debug_assert!(parts.len() <= self.blocks());
+        let parts: Vec<Mutex<(P, Result<(), E>)>> =
+            parts.into_iter().map(|p| Mutex::new((p, Ok(())))).collect();
+        self.run(&|b| {
+            if let Some(m) = parts.get(b) {
+                let mut g = m.lock().unwrap_or_else(|e| e.into_inner());
+                let (part, res) = &mut *g;
+                *res = f(part);
+            }
+        });
+        parts.into_iter().try_for_each(|m| m.into_inner().unwrap_or_else(|e| e.into_inner()).1)
     }
 }
 

@@ -1,6 +1,6 @@
 //! Test 2 metrics (`metrics.json`, spec vehicle §6.5) and their accumulators.
 
-use super::swing::{SWING_DT_S, SWING_T0_S, SwingAcc, TREF_STEP_NS, torque_ref_line};
+use super::swing::{SWING_DT_S, SWING_T0_S, SwingAcc, torque_ref_line};
 use crate::config::SpeedSource;
 use crate::metrics::Stats;
 use dtc::pair::MasterRule;
@@ -306,6 +306,8 @@ pub(super) struct Test2Acc {
     pub straight_torque: [Stats; 4],
     pub straight_torque_ref: [Stats; 2],
     pub straight_torque_ref_samples: [Vec<f64>; 2],
+    /// Their sampling interval [ns]: the speed loop's period N_ω·T_s (T* changes only on it).
+    pub torque_ref_step_ns: u64,
     pub straight_vy_max: f64,
     pub straight_r_max: f64,
     pub straight_w: [f64; 2],
@@ -328,14 +330,16 @@ pub(super) struct Test2Acc {
 }
 
 impl Test2Acc {
-    /// Empty accumulators for the windows of `s` and a run of `n_sec` started seconds.
-    pub fn new(s: &super::Test2Scenario, n_sec: usize) -> Self {
+    /// Empty accumulators for the windows of `s` and a run of `n_sec` started seconds; T* is
+    /// sampled for its spectrum every `torque_ref_step_ns` [ns] (N_ω·T_s).
+    pub fn new(s: &super::Test2Scenario, n_sec: usize, torque_ref_step_ns: u64) -> Self {
         Self {
             straight_vx: Stats::default(),
             straight_err: Stats::default(),
             straight_torque: [Stats::default(); 4],
             straight_torque_ref: [Stats::default(); 2],
             straight_torque_ref_samples: [Vec::new(), Vec::new()],
+            torque_ref_step_ns,
             straight_vy_max: 0.0,
             straight_r_max: 0.0,
             straight_w: s.straight_window_s,
@@ -403,7 +407,7 @@ impl Test2Acc {
             }
             for side in 0..2 {
                 self.straight_torque_ref[side].push(s.torque_ref[side]);
-                if s.t_ns.is_multiple_of(TREF_STEP_NS) {
+                if s.t_ns.is_multiple_of(self.torque_ref_step_ns) {
                     self.straight_torque_ref_samples[side].push(s.torque_ref[side]);
                 }
             }
@@ -460,8 +464,9 @@ impl Test2Acc {
         if !reached(self.straight_w[1], self.t_end) {
             return None;
         }
-        let lines: [(f64, f64); 2] =
-            core::array::from_fn(|i| torque_ref_line(&self.straight_torque_ref_samples[i]));
+        let lines: [(f64, f64); 2] = core::array::from_fn(|i| {
+            torque_ref_line(&self.straight_torque_ref_samples[i], self.torque_ref_step_ns)
+        });
         Some(StraightMetrics {
             t0_s: self.straight_w[0],
             t1_s: self.straight_w[1],

@@ -134,7 +134,7 @@ impl Test2Sim {
             steer_override: None,
             speed_override: None,
             i_limit: 20.0 * cfg.motor.i_max_a,
-            acc: Test2Acc::new(s, n_sec),
+            acc: Test2Acc::new(s, n_sec, step_ns * u64::from(c.speed_divider)),
             window: Window::default(),
             dc: cfg
                 .inverter

@@ -61,14 +61,7 @@ impl SwingAcc {
         let (mut best_f, mut best_p) = (0.0, -1.0);
         for bin in 1..=F_BINS {
             let f = F_STEP_HZ * bin as f64;
-            let coeff = 2.0 * Real::cos(2.0 * core::f64::consts::PI * f * SWING_DT_S);
-            let (mut s1, mut s2) = (0.0, 0.0);
-            for &v in &self.x {
-                let s0 = v + coeff * s1 - s2;
-                s2 = s1;
-                s1 = s0;
-            }
-            let p = s1 * s1 + s2 * s2 - coeff * s1 * s2;
+            let p = goertzel_power(&self.x, 2.0 * Real::cos(2.0 * core::f64::consts::PI * f * SWING_DT_S));
             if p > best_p {
                 (best_f, best_p) = (f, p);
             }
@@ -77,11 +70,20 @@ impl SwingAcc {
     }
 }
 
-/// Sampling interval of T* for its spectrum in the straight window [ns] (the speed loop's period
-/// at the default N_ω = 5, T_s = 20 µs; T* only changes on that grid).
-pub(super) const TREF_STEP_NS: u64 = 100_000;
 /// Highest frequency of the T* spectrum [Hz].
 const TREF_F_MAX_HZ: f64 = 500.0;
+
+/// Goertzel power |Σ_n x_n e^{−jωnΔt}|² of `x` at the bin whose `coeff` = 2 cos(ωΔt):
+/// s_n = x_n + coeff·s_{n−1} − s_{n−2}, P = s₁² + s₂² − coeff·s₁s₂ after the last sample.
+fn goertzel_power(x: &[f64], coeff: f64) -> f64 {
+    let (mut s1, mut s2) = (0.0, 0.0);
+    for &v in x {
+        let s0 = v + coeff * s1 - s2;
+        s2 = s1;
+        s1 = s0;
+    }
+    s1 * s1 + s2 * s2 - coeff * s1 * s2
+}
 
 /// Dominant line of a window's spectrum (vehicle Decision 10, "no limit cycle"): `x` sampled every
 /// `dt` [s] over T_w = n·dt is detrended (its least-squares line removed, so a slow drift is not
@@ -110,16 +112,7 @@ pub(super) fn dominant_line(x: &[f64], dt: f64, f_max: f64) -> (f64, f64) {
     let tw = nf * dt;
     let m_max = ((f_max * tw).floor() as usize).min(n / 2 - 1);
     let power: Vec<f64> = (1..=m_max)
-        .map(|m| {
-            let coeff = 2.0 * Real::cos(2.0 * core::f64::consts::PI * m as f64 / nf);
-            let (mut s1, mut s2) = (0.0, 0.0);
-            for &v in &d {
-                let s0 = v + coeff * s1 - s2;
-                s2 = s1;
-                s1 = s0;
-            }
-            s1 * s1 + s2 * s2 - coeff * s1 * s2
-        })
+        .map(|m| goertzel_power(&d, 2.0 * Real::cos(2.0 * core::f64::consts::PI * m as f64 / nf)))
         .collect();
     let Some((i, _)) =
         power.iter().enumerate().fold(None, |best: Option<(usize, f64)>, (i, &p)| match best {
@@ -133,9 +126,10 @@ pub(super) fn dominant_line(x: &[f64], dt: f64, f_max: f64) -> (f64, f64) {
     ((i + 1) as f64 / tw, 2.0 * band / (nf * nf * var))
 }
 
-/// [`dominant_line`] of T* sampled every [`TREF_STEP_NS`] up to 500 Hz.
-pub(super) fn torque_ref_line(x: &[f64]) -> (f64, f64) {
-    dominant_line(x, TREF_STEP_NS as f64 * 1e-9, TREF_F_MAX_HZ)
+/// [`dominant_line`] up to 500 Hz of T* sampled every `step_ns` [ns]: the speed loop's period
+/// N_ω·T_s, the grid T* changes on.
+pub(super) fn torque_ref_line(x: &[f64], step_ns: u64) -> (f64, f64) {
+    dominant_line(x, step_ns as f64 * 1e-9, TREF_F_MAX_HZ)
 }
 
 /// Relative least-squares slope λ = b/σ̄ [1/s] of the per-second standard deviations `sigma[j]`
