@@ -176,9 +176,9 @@ impl<M: Magnetics> Machine<M> {
         self.torque_at(psi, self.current_dq(psi))
     }
 
-    /// T_e [N·m] at the flux `psi` [Wb] with its current `i` = i(ψ) [A] already known.
+    /// T_e [N·m] at the flux `psi` [Wb] with its current `i` = i(ψ) [A] already known (Eq. 2).
     #[inline(always)]
-    fn torque_at(&self, psi: Dq<f64>, i: Dq<f64>) -> f64 {
+    pub fn torque_at(&self, psi: Dq<f64>, i: Dq<f64>) -> f64 {
         self.torque_k * (psi.d * i.q - psi.q * i.d)
     }
 
@@ -227,8 +227,20 @@ impl<M: Magnetics> Machine<M> {
     /// (positive brakes forward rotation). The stage's own θ_m gives θ_e (spec §1.4).
     #[inline]
     pub fn derivative(&self, x: &MachineState, v_ab: AlphaBeta<f64>, load_torque: f64) -> MachineState {
-        let (s, c) = Real::sin_cos(self.motor.p() * x.theta_mech);
-        self.derivative_dq(x, v_ab.to_dq(s, c), load_torque)
+        self.derivative_at_angle(x, v_ab, Real::sin_cos(self.motor.p() * x.theta_mech), load_torque)
+    }
+
+    /// [`Self::derivative`] with the stage's (sin θ_e, cos θ_e) = `sc` already known (the caller
+    /// computed them from the same θ_e = p θ_m for other quantities of the stage).
+    #[inline(always)]
+    pub fn derivative_at_angle(
+        &self,
+        x: &MachineState,
+        v_ab: AlphaBeta<f64>,
+        sc: (f64, f64),
+        load_torque: f64,
+    ) -> MachineState {
+        self.derivative_dq(x, v_ab.to_dq(sc.0, sc.1), load_torque)
     }
 
     /// State derivative for the rotor-frame voltage `v_dq` [V] of the stage (spec §1.4, §1.6):

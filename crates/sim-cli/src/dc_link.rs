@@ -106,10 +106,10 @@ pub fn derivative(m: &Machine, p: &DcLinkParams, s: &LinkedState, sw: SwitchStat
     let i = m.current_dq(s.x.psi);
     let i_dc = sw.dc_current(i.to_alpha_beta(sn, cs).to_abc());
     LinkedState {
-        x: m.derivative(&s.x, sw.voltage(s.link.v_dc), load),
+        x: m.derivative_at_angle(&s.x, sw.voltage(s.link.v_dc), (sn, cs), load),
         link: s.link.derivative(p, i_dc),
         copper_j: m.copper_loss_w(i),
-        mech_j: m.torque(s.x.psi) * s.x.speed_mech,
+        mech_j: m.torque_at(s.x.psi, i) * s.x.speed_mech,
     }
 }
 

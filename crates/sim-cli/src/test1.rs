@@ -314,10 +314,7 @@ impl Test1Sim {
     /// The plant's current and torque T_e [N·m] at the flux `psi` [Wb].
     fn current_and_torque(&self, psi: Dq<f64>) -> (Dq<f64>, f64) {
         let i = self.current_dq(psi);
-        match &self.flux_map {
-            Some(_) => (i, 1.5 * self.machine.motor.p() * (psi.d * i.q - psi.q * i.d)),
-            None => (i, self.machine.torque(psi)),
-        }
+        (i, self.machine.torque_at(psi, i))
     }
     /// Overrides the speed target Ω* [rad/s] from now on (None: back to the scenario profile).
     pub fn set_speed_ref(&mut self, w: Option<f64>) {
@@ -575,21 +572,20 @@ impl Test1Sim {
     fn integrate<M: Magnetics>(&mut self, m: &Machine<M>, p: Period) {
         let Period { k, s_now, v, duties, sc, load, v_dc } = p;
         let n_sub = self.cfg.integrator.substeps(self.cfg.control.n_sub) as u64;
-        if let Some(mut dc) = self.dc {
+        if let Some(params) = self.dc.as_ref().map(|d| d.params) {
             // DC link: machine and capacitor as one RK4 state, every stage with its own sin/cos
             // (either scheme); the trace keeps the voltage S·v_dc(t_k) the controller knows.
             // (Configuration refuses a DC link together with a flux map, so `m` is linear here.)
             let m = self.machine;
             for j in 0..n_sub {
-                let tau0 = j as f64 * self.h;
-                let st = crate::dc_link::substep(
-                    &m, &dc.params, &dc.state, s_now, duties, tau0, self.h, self.ts, load,
-                );
-                dc.state = st;
-                self.x = st.x;
-                self.dc = Some(dc);
+                if let Some(dc) = self.dc.as_mut() {
+                    let tau0 = j as f64 * self.h;
+                    dc.state = crate::dc_link::substep(
+                        &m, &params, &dc.state, s_now, duties, tau0, self.h, self.ts, load,
+                    );
+                    self.x = dc.state.x;
+                }
                 self.on_substep((k * n_sub + j + 1) as f64 * self.h);
-                dc = self.dc.expect("dc link");
             }
             return;
         }
