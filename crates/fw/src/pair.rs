@@ -7,7 +7,7 @@ use dtc::ZeroVectorMode;
 use dtc::link::{PairDecision, PairInit, PairSample, PairUnit};
 use dtc::pair::{MasterRule, PairSettings};
 use dtc::{DriveSettings, FluxEstimatorKind};
-use observer::{MechObserverParams, MrasParams};
+use observer::MrasParams;
 use pmsm::{MotorParams, Real};
 
 /// Minimum dwell between master changes in control steps: 1 ms / T_s.
@@ -39,12 +39,7 @@ impl Pair {
             zero_vector: ZeroVectorMode::MinSwitching,
             mras: mras.cast::<f32>(),
             speed_source: init.speed_source,
-            speed_observer: init.speed_observer.map(|(j, wo)| MechObserverParams {
-                inertia_kgm2: t(j),
-                bandwidth_rad_s: t(wo),
-                pole_pairs: t(motor.p()),
-                ts_s: t(TS),
-            }),
+            speed_observer: init.speed_observer_params(motor.p(), TS),
             rule: MasterRule::LoadAngle,
             angle_hysteresis_rad: t(1f64.to_radians()),
             speed_hysteresis_rad_s: t(0.05),

@@ -14,6 +14,7 @@
 use super::{SYNC_TO_HOST, SYNC_TO_TARGET, get, put};
 use crate::pair::{PairDrive, PairInputs, PairOutput, PairSettings, PairSpeedSource};
 use crate::speed_controller::SmcParams;
+use observer::MechObserverParams;
 use pmsm::inverter::SwitchState;
 use pmsm::math::Real;
 use pmsm::{Abc, ParamError};
@@ -65,6 +66,22 @@ pub struct PairInit {
 }
 
 impl PairInit {
+    /// The speed observers' settings in the drive's precision `T` for its machine model of
+    /// `pole_pairs` p and control period `ts_s` [s] (`None` without `speed_observer`): what the
+    /// host f32 drive and the target both build from this frame.
+    pub fn speed_observer_params<T: Real>(
+        &self,
+        pole_pairs: f64,
+        ts_s: f64,
+    ) -> Option<MechObserverParams<T>> {
+        self.speed_observer.map(|(j, wo)| MechObserverParams {
+            inertia_kgm2: T::from_f64(j),
+            bandwidth_rad_s: T::from_f64(wo),
+            pole_pairs: T::from_f64(pole_pairs),
+            ts_s: T::from_f64(ts_s),
+        })
+    }
+
     /// Payload length [bytes].
     pub const LEN: usize = 4 + 14 * 8;
     /// Frame bytes.

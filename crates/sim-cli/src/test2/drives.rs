@@ -45,12 +45,7 @@ pub fn pair_settings<T: Real>(cfg: &Test2Config, side: usize) -> (PairSettings<T
         zero_vector: c.zero_vector,
         mras: mras.cast(),
         speed_source: init.speed_source,
-        speed_observer: init.speed_observer.map(|(j, wo)| observer::MechObserverParams {
-            inertia_kgm2: t(j),
-            bandwidth_rad_s: t(wo),
-            pole_pairs: t(model.p()),
-            ts_s: t(ts),
-        }),
+        speed_observer: init.speed_observer_params(model.p(), ts),
         rule: s.master_selection,
         angle_hysteresis_rad: t(s.master_hysteresis_deg.to_radians()),
         speed_hysteresis_rad_s: t(s.master_speed_hysteresis_rad_s),
