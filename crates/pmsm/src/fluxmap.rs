@@ -224,6 +224,9 @@ pub struct FluxMap {
     /// Per cell (a, b) at `b * (n_d − 1) + a`: the 16 Hermite coefficients `c[4·x + y]`, x over
     /// (W' or ∂_d at the left node, at the right node) and y likewise in i_q (scaled by the cell size).
     cells: Vec<[f64; 16]>,
+    /// 1/h [1/A] of every i_d and i_q cell (the chain rule of ∂/∂i = (1/h) ∂/∂t), computed once.
+    inv_hd: Vec<f64>,
+    inv_hq: Vec<f64>,
     reciprocity: Reciprocity,
     /// The linearisation the Newton start uses: current i₀ [A], ψ(i₀) [Wb] and the inverse Hessian.
     i0: Dq<f64>,
@@ -332,12 +335,16 @@ impl FluxMap {
         map.check_monotone()?;
         let reciprocity = map.check_cells()?;
         let cells = map.hermite_cells();
+        let inv_h = |axis: &[f64]| axis.windows(2).map(|w| 1.0 / (w[1] - w[0])).collect();
+        let (inv_hd, inv_hq) = (inv_h(&id), inv_h(&iq));
         let mut m = Self {
             id,
             iq,
             psi_d,
             psi_q,
             cells,
+            inv_hd,
+            inv_hq,
             reciprocity,
             i0: Dq::new(0.0, 0.0),
             psi0: Dq::new(0.0, 0.0),
@@ -388,8 +395,8 @@ impl FluxMap {
     /// The interpolant at the current `i` [A]: W', ψ = ∇W' and the incremental inductances.
     #[inline]
     pub fn co_energy(&self, i: Dq<f64>) -> CoEnergy {
-        let (a, t, hx) = locate(&self.id, i.d);
-        let (b, u, hy) = locate(&self.iq, i.q);
+        let (a, t) = locate(&self.id, i.d);
+        let (b, u) = locate(&self.iq, i.q);
         let c = &self.cells[b * (self.id.len() - 1) + a];
         let (bx, dbx, ddbx) = hermite(t);
         let (by, dby, ddby) = hermite(u);
@@ -403,7 +410,7 @@ impl FluxMap {
             ryy[x] = row[0] * ddby[0] + row[1] * ddby[1] + row[2] * ddby[2] + row[3] * ddby[3];
         }
         let dot = |p: &[f64; 4], q: &[f64; 4]| p[0] * q[0] + p[1] * q[1] + p[2] * q[2] + p[3] * q[3];
-        let (ihx, ihy) = (1.0 / hx, 1.0 / hy);
+        let (ihx, ihy) = (self.inv_hd[a], self.inv_hq[b]);
         CoEnergy {
             w: dot(&bx, &r),
             psi: Dq::new(dot(&dbx, &r) * ihx, dot(&bx, &ry) * ihy),
@@ -519,14 +526,12 @@ impl Magnetics for FluxMap {
     }
 }
 
-/// The cell of `axis` holding `x` (edge cells continue outside): index, local t ∈ [0, 1] inside,
-/// and the cell size [A].
+/// The cell of `axis` holding `x` (edge cells continue outside): index and local t ∈ [0, 1] inside.
 #[inline(always)]
-fn locate(axis: &[f64], x: f64) -> (usize, f64, f64) {
+fn locate(axis: &[f64], x: f64) -> (usize, f64) {
     let n = axis.len();
     let k = axis[1..n - 1].partition_point(|&a| a <= x);
-    let h = axis[k + 1] - axis[k];
-    (k, (x - axis[k]) / h, h)
+    (k, (x - axis[k]) / (axis[k + 1] - axis[k]))
 }
 
 /// Cubic Hermite basis on [0, 1] and its first and second derivatives in t: value at 0, slope at 0,
