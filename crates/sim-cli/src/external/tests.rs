@@ -181,9 +181,12 @@ fn skipping_the_built_in_selector_changes_nothing_under_external_switch_states()
     v2.set_builtin_selector(false);
     let (mut a2, mut b2) = (ExternalTest2::new(sim2()), ExternalTest2::new(v2));
     for k in 0..300u64 {
-        let a = Action2::switch([(k % 8) as u8, ((k / 2) % 8) as u8]).unwrap();
+        let c = [(k % 8) as u8, ((k / 2) % 8) as u8];
+        let a = Action2::switch(c).unwrap();
         a2.step(Some(a)).unwrap();
         b2.step(Some(a)).unwrap();
+        // Skipped: the reported built-in decision repeats the applied states.
+        assert_eq!(b2.observe().unwrap().builtin_switch, c.map(f64::from));
     }
     assert_eq!(a2.sim().trace().digest(), b2.sim().trace().digest());
 }
