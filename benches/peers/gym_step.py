@@ -6,8 +6,11 @@ switching sequence of gem_step.py, with the built-in selector on and off; (2)
 ``evtraction_rs.envs.VectorEnv`` with 64 environments, one and two threads, selector on and off,
 with the split of the wall time into the native stepping loop (GIL released) and the rest
 (Python, argument conversion, array allocation), and with two RK4 sub-steps per period instead of
-four (``integrator.n_sub = 2``, still below GEM's integration error); (3) ``snapshot()`` + ``restore()`` of that
-environment from Python (trace off). Prints one JSON line per measurement.
+four (``integrator.n_sub = 2``: 6.7e-10 A open-loop error against GEM's 8.4e-12 A, so not at equal
+accuracy; PERFORMANCE.md); (3) ``snapshot()`` + ``restore()`` of that environment from Python
+(trace off). Each ``VectorEnv`` figure is the median of ``--repeats`` timed runs, each on a fresh
+vector (the machine is shared: one run can land on a busy moment); the runs are listed too.
+Prints one JSON line per measurement.
 """
 
 import argparse
@@ -45,8 +48,7 @@ def single(steps: int, selector: bool = True) -> dict:
             "steps": steps, "seconds": round(dt, 6), "steps_per_s": round(steps / dt, 1)}
 
 
-def vector(steps: int, n: int, threads: int, selector: bool = True, n_sub: int | None = None) -> dict:
-    extra = {} if n_sub is None else {"integrator": {"n_sub": n_sub}}
+def vector_once(steps: int, n: int, threads: int, selector: bool, extra: dict) -> tuple[float, float]:
     v = evtraction_rs.envs.VectorEnv("evtraction/IPMSM-DTC-v0", num_envs=n, threads=threads,
                                      **kwargs(steps, selector), **extra)
     v.reset(seed=0)
@@ -54,15 +56,22 @@ def vector(steps: int, n: int, threads: int, selector: bool = True, n_sub: int |
     t0 = time.perf_counter()
     for a in acts:
         v.step(a)
-    dt = time.perf_counter() - t0
-    native = v._core.native_seconds
+    return time.perf_counter() - t0, v._core.native_seconds
+
+
+def vector(steps: int, n: int, threads: int, selector: bool = True, n_sub: int | None = None,
+           repeats: int = 3) -> dict:
+    extra = {} if n_sub is None else {"integrator": {"n_sub": n_sub}}
+    runs = sorted(vector_once(steps, n, threads, selector, extra) for _ in range(max(1, repeats)))
+    dt, native = runs[len(runs) // 2]
     level = f"VectorEnv {n} envs, {threads} thread(s)" + ("" if selector else ", builtin_selector=False")
     if n_sub is not None:
         level += f", integrator.n_sub={n_sub}"
     return {"engine": "evtraction_rs " + evtraction_rs.__version__, "level": level,
             "steps": steps * n, "seconds": round(dt, 6), "steps_per_s": round(steps * n / dt, 1),
             "native_s": round(native, 6), "per_call_us": round(dt / steps * 1e6, 2),
-            "per_call_outside_native_us": round((dt - native) / steps * 1e6, 2)}
+            "per_call_outside_native_us": round((dt - native) / steps * 1e6, 2),
+            "runs_steps_per_s": [round(steps * n / r[0], 1) for r in runs]}
 
 
 def snapshot(reps: int) -> dict:
@@ -83,15 +92,16 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--steps", type=int, default=50_000)
     ap.add_argument("--vec-steps", type=int, default=2_000)
+    ap.add_argument("--repeats", type=int, default=3, help="timed runs per VectorEnv figure (median)")
     a = ap.parse_args()
     print(json.dumps(single(a.steps)), flush=True)
     print(json.dumps(single(a.steps, selector=False)), flush=True)
     for th in (1, 2):
         for sel in (True, False):
-            print(json.dumps(vector(a.vec_steps, 64, th, sel)), flush=True)
-    # RK4 x 2 per period (10 µs) is already more accurate than GEM's scipy solver (PERFORMANCE.md).
+            print(json.dumps(vector(a.vec_steps, 64, th, sel, repeats=a.repeats)), flush=True)
+    # RK4 x 2 per period (10 µs): cheaper, less accurate than GEM's default solver (PERFORMANCE.md).
     for th in (1, 2):
-        print(json.dumps(vector(a.vec_steps, 64, th, False, n_sub=2)), flush=True)
+        print(json.dumps(vector(a.vec_steps, 64, th, False, n_sub=2, repeats=a.repeats)), flush=True)
     print(json.dumps(snapshot(50_000)), flush=True)
 
 

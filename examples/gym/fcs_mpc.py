@@ -45,7 +45,11 @@ def config(t_end: float) -> dict:
 def make(t_end: float):
     steps = round(t_end / 20e-6)
     return gym.make(
-        "evtraction/IPMSM-DTC-v0", config=config(t_end), random_reference=False, episode_steps=steps
+        "evtraction/IPMSM-DTC-v0",
+        config=config(t_end),
+        random_reference=False,
+        metrics=True,
+        episode_steps=steps,
     ).unwrapped, steps
 
 

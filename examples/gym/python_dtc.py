@@ -68,7 +68,12 @@ def run(t_end: float = 1.0) -> dict:
     cfg = config(t_end)
     steps = round(t_end / 20e-6)
     env = gym.make(
-        "evtraction/IPMSM-DTC-v0", config=cfg, random_reference=False, trace=True, episode_steps=steps
+        "evtraction/IPMSM-DTC-v0",
+        config=cfg,
+        random_reference=False,
+        trace=True,
+        metrics=True,
+        episode_steps=steps,
     )
     core = env.unwrapped
     names = core.raw_names

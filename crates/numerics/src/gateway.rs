@@ -168,10 +168,19 @@ pub fn pow(x: f64, y: f64) -> f64 {
     libm::pow(x, y)
 }
 
-/// ⌊x⌋ (libm).
+/// ⌊x⌋. Floor is exact in IEEE-754 arithmetic, so every correct implementation gives libm's
+/// bits; this one is inlined (libm's is a call of about 16 instructions, several per control
+/// period in the angle wrappings and sector searches): truncation to an integer, one step down
+/// for negative non-integers, and the sign of x kept, for −0. Tested bit for bit against libm.
 #[inline]
 pub fn floor(x: f64) -> f64 {
-    libm::floor(x)
+    // Every double of magnitude ≥ 2⁵² is an integer already; NaN and ±∞ are returned as well.
+    if x.abs() >= 4_503_599_627_370_496.0 || x.is_nan() {
+        return x;
+    }
+    let t = (x as i64) as f64;
+    let f = if t > x { t - 1.0 } else { t };
+    f.copysign(x)
 }
 
 /// |x| (libm; spec vehicle Decision 5).
@@ -214,6 +223,55 @@ mod tests {
         assert_eq!(atan2(1.0, 0.0), core::f64::consts::FRAC_PI_2);
         assert_eq!(pow(8.0, 1.0 / 3.0), 2.0);
         assert_eq!(floor(-0.5), -1.0);
+    }
+
+    /// The inlined floor gives libm's bits: edge cases and 2·10⁶ pseudo-random doubles, half of
+    /// them arbitrary bit patterns, half in ±2⁶⁰ on a log scale (where the fractions are).
+    #[test]
+    fn floor_is_libm_floor_bit_for_bit() {
+        let two52 = 4_503_599_627_370_496.0_f64;
+        let edges = [
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            1.0,
+            -1.0,
+            0.999_999_999_999_999_9,
+            -0.999_999_999_999_999_9,
+            f64::MIN_POSITIVE,
+            -f64::MIN_POSITIVE,
+            5e-324,
+            -5e-324,
+            two52,
+            -two52,
+            two52 - 0.5,
+            -(two52 - 0.5),
+            two52 + 1.0,
+            -(two52 + 1.0),
+            9.3e18,
+            -9.3e18,
+            f64::MAX,
+            f64::MIN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ];
+        let same = |x: f64| assert_eq!(floor(x).to_bits(), libm::floor(x).to_bits(), "floor({x:e})");
+        edges.into_iter().for_each(same);
+        let mut z = 0x9E37_79B9_7F4A_7C15_u64;
+        for i in 0..2_000_000u64 {
+            z = z.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+            let r = z ^ (z >> 29);
+            same(if i % 2 == 0 {
+                f64::from_bits(r)
+            } else {
+                let m = (r >> 11) as f64 * (1.0 / 9_007_199_254_740_992.0);
+                let e = ((r & 0x7f) as f64 - 64.0) * (60.0 / 64.0);
+                let sign = if r & 0x80 == 0 { 1.0 } else { -1.0 };
+                sign * m * libm::exp2(e)
+            });
+        }
     }
 
     /// The fastlibm-backed functions give libm's bits (fastlibm's own tests cover millions of

@@ -185,7 +185,8 @@ impl<T: Real> Mras<T> {
     /// bit-reproducible polynomial; drift < 10⁻¹³ in f64).
     #[inline]
     pub fn update(&mut self, i_ab: AlphaBeta<T>, v_ab_prev: AlphaBeta<T>) -> MrasEstimate<T> {
-        let k = self.k;
+        // By reference: a copy of the coefficients was a memcpy per update.
+        let k = &self.k;
         let ts = self.params.ts_s;
         let theta = self.theta_next;
         let w_prev = self.speed_elec;
@@ -198,7 +199,7 @@ impl<T: Real> Mras<T> {
             self.set_theta_next(wrap_2pi(theta + ts * w_prev), w_prev);
             return MrasEstimate {
                 speed_elec: w_prev,
-                speed_mech: w_prev * k.inv_p,
+                speed_mech: w_prev * self.k.inv_p,
                 speed_mech_filtered: self.speed_mech_filtered,
                 theta_elec: theta,
                 input_rejected: true,
@@ -226,7 +227,7 @@ impl<T: Real> Mras<T> {
                 let dq = -k.b * im.q - w_prev * k.inv_r * im.d + vp.q * k.inv_lq;
                 Dq::new(im.d + ts * dd, im.q + ts * dq)
             }
-            Discretisation::ExactZoh => zoh_step(&k, ts, w_prev, im, vp),
+            Discretisation::ExactZoh => zoh_step(k, ts, w_prev, im, vp),
         };
         self.i_model = im;
 
@@ -258,8 +259,8 @@ impl<T: Real> Mras<T> {
 
         // (6) Angle for the next sample; informational filter.
         self.advance_angle(theta, (s, c), speed);
-        let speed_mech = speed * k.inv_p;
-        self.speed_mech_filtered += k.lpf_alpha * (speed_mech - self.speed_mech_filtered);
+        let speed_mech = speed * self.k.inv_p;
+        self.speed_mech_filtered += self.k.lpf_alpha * (speed_mech - self.speed_mech_filtered);
 
         MrasEstimate {
             speed_elec: speed,

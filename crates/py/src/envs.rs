@@ -178,6 +178,7 @@ fn settings(py: Python<'_>, kind: Kind, d: Option<&Bound<'_, PyDict>>) -> PyResu
             "current_limit_a" => s.current_limit_a = if v.is_none() { f64::NAN } else { f()? },
             "speed_limit_rad_s" => s.speed_limit_rad_s = if v.is_none() { f64::NAN } else { f()? },
             "trace" => s.trace = v.extract()?,
+            "metrics" => s.metrics = v.extract()?,
             "builtin_selector" => s.builtin_selector = v.extract()?,
             _ => return Err(config_error(py, Some(&k), format!("unknown environment setting `{k}`"))),
         }
@@ -396,8 +397,21 @@ impl EnvCore {
         }
     }
 
-    /// Metrics of the episode so far (those of ``run("test1")`` / ``run("test2")``).
+    /// Metrics of the episode so far (those of ``run("test1")`` / ``run("test2")``); only for an
+    /// environment built with ``metrics=True`` (off by default: cheaper steps).
     fn metrics<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let on = match &self.st {
+            EnvState::One { env, .. } => env.settings().metrics,
+            EnvState::Two { env, .. } => env.settings().metrics,
+        };
+        if !on {
+            return Err(config_error(
+                py,
+                Some("metrics"),
+                "this environment does not accumulate the scenario metrics: build it with metrics=True"
+                    .into(),
+            ));
+        }
         let v = match &self.st {
             EnvState::One { env, .. } => serde_json::to_value(env.inner().sim().metrics()),
             EnvState::Two { env, .. } => serde_json::to_value(env.inner().sim().metrics()),

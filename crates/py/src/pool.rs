@@ -3,11 +3,16 @@
 //! A vector step is short (tens of µs for 64 environments), so handing it to a general pool whose
 //! workers sleep between calls costs as much as it saves: waking a parked thread takes a futex
 //! round trip while the calling thread only waits. Here the calling thread works too. A call
-//! splits its work into a fixed number of blocks; the calling thread and the workers claim blocks
-//! from one atomic counter until none is left, so a worker that the OS has descheduled (a loaded
-//! machine) delays a call by at most the one block it holds, never by its share. Between calls
-//! a worker spins for [`SPIN`] (the time an agent usually needs to choose the next actions), then
-//! parks; the pool costs no CPU while the environments are idle.
+//! splits its work into a fixed number of blocks, and every thread has a **home range** of them
+//! (thread t of T: blocks ⌊tB/T⌋ ..< ⌊(t+1)B/T⌋), claimed from that range's own atomic counter.
+//! A thread that has run its home range claims, block by block, from the other ranges' counters
+//! until none is left. So on a quiet machine every environment is stepped by the same thread,
+//! on the same core, call after call, and its state stays in that core's cache (one shared
+//! counter sent about half the environments to the other core on every call: measured, 64
+//! environments on 2 cores); and a worker that the OS has descheduled (a loaded machine) delays
+//! a call by at most the one block it holds, never by its range. Between calls a worker spins
+//! for [`SPIN`] (the time an agent usually needs to choose the next actions), then parks; the
+//! pool costs no CPU while the environments are idle.
 //!
 //! Which thread runs a block depends on timing, but a block is always run exactly once and every
 //! environment is stepped by one thread, in its own order, writing only its own results:
@@ -30,6 +35,11 @@ const SPIN: Duration = Duration::from_micros(200);
 /// block of its call.
 type Job = *const (dyn Fn(usize) + Sync);
 
+/// A claim counter alone on a cache line (two threads claiming from neighbouring counters would
+/// otherwise share the line).
+#[repr(align(128))]
+struct Counter(AtomicUsize);
+
 struct Shared {
     /// Blocks per call.
     blocks: usize,
@@ -37,8 +47,11 @@ struct Shared {
     epoch: AtomicU64,
     /// The current call's job (written before `next` is reset, read after a block is claimed).
     job: UnsafeCell<Option<Job>>,
-    /// The next block to claim in the current call (≥ `blocks`: none left).
-    next: AtomicUsize,
+    /// Per home range: the next block to claim in the current call (≥ the range's end: none
+    /// left), each counter on its own cache line.
+    next: Box<[Counter]>,
+    /// The home ranges' ends (range r is `ends[r − 1] .. ends[r]`, from 0).
+    ends: Box<[usize]>,
     /// Blocks of the current call that have been run.
     finished: AtomicUsize,
     /// Workers parked (or about to park) on `wake`.
@@ -51,8 +64,9 @@ struct Shared {
 }
 
 // SAFETY: `job` is written only by the calling thread between calls (every block finished, so no
-// thread reads it), before `next` is reset with SeqCst; a thread reads it only after claiming a
-// block below `blocks` from that reset counter, i.e. while the call it belongs to is in progress.
+// thread reads it), before the `next` counters are reset with SeqCst; a thread reads it only after
+// claiming a block below its range's end from a reset counter, i.e. while the call it belongs to
+// is in progress.
 // The job itself is `Sync`.
 unsafe impl Sync for Shared {}
 unsafe impl Send for Shared {}
@@ -67,11 +81,16 @@ impl Pool {
     /// A pool of `threads` (≥ 1; 1 runs everything on the calling thread, with no worker) for
     /// calls of `blocks` (≥ 1) blocks each.
     pub(crate) fn new(threads: usize, blocks: usize) -> Self {
+        let (threads, blocks) = (threads.max(1), blocks.max(1));
+        let ends: Box<[usize]> = (1..=threads).map(|t| t * blocks / threads).collect();
+        // Every counter starts at its range's end: nothing to claim before the first call.
+        let next = ends.iter().map(|&e| Counter(AtomicUsize::new(e))).collect();
         let shared = Arc::new(Shared {
-            blocks: blocks.max(1),
+            blocks,
             epoch: AtomicU64::new(0),
             job: UnsafeCell::new(None),
-            next: AtomicUsize::new(blocks.max(1)),
+            next,
+            ends,
             finished: AtomicUsize::new(0),
             sleepers: AtomicUsize::new(0),
             stop: AtomicBool::new(false),
@@ -79,12 +98,12 @@ impl Pool {
             wake: Condvar::new(),
             panic: Mutex::new(None),
         });
-        let workers = (1..threads.max(1))
+        let workers = (1..threads)
             .map(|w| {
                 let s = Arc::clone(&shared);
                 std::thread::Builder::new()
                     .name(format!("evtraction-env-{w}"))
-                    .spawn(move || worker(&s))
+                    .spawn(move || worker(&s, w))
                     .expect("spawning an environment worker thread")
             })
             .collect();
@@ -115,13 +134,15 @@ impl Pool {
         // SAFETY: every block of the previous call has finished, so no thread reads `job` now.
         unsafe { *s.job.get() = Some(erased) };
         s.finished.store(0, Ordering::SeqCst);
-        s.next.store(0, Ordering::SeqCst);
+        for (r, c) in s.next.iter().enumerate() {
+            c.0.store(range_start(s, r), Ordering::SeqCst);
+        }
         s.epoch.fetch_add(1, Ordering::SeqCst);
         if s.sleepers.load(Ordering::SeqCst) > 0 {
             let _g = s.lock.lock().unwrap_or_else(|e| e.into_inner());
             s.wake.notify_all();
         }
-        claim_blocks(s, job);
+        claim_blocks(s, 0, job);
         let mut spins = 0u32;
         while s.finished.load(Ordering::Acquire) < s.blocks {
             spins = spins.wrapping_add(1);
@@ -175,31 +196,40 @@ impl Drop for Pool {
     }
 }
 
-/// Claims and runs blocks of the current call until none is left: `run(b)` for each claimed
-/// block `b`. A block's panic is recorded (the first one) and the block still counts as run, so
-/// the call ends.
-fn claim_blocks(s: &Shared, run: impl Fn(usize)) {
-    loop {
-        let b = s.next.fetch_add(1, Ordering::SeqCst);
-        if b >= s.blocks {
-            return;
+/// The first block of home range `r`.
+fn range_start(s: &Shared, r: usize) -> usize {
+    if r == 0 { 0 } else { s.ends[r - 1] }
+}
+
+/// Claims and runs blocks of the current call until none is left, home range `home` first, then
+/// the others in turn: `run(b)` for each claimed block `b`. A block's panic is recorded (the first
+/// one) and the block still counts as run, so the call ends.
+fn claim_blocks(s: &Shared, home: usize, run: impl Fn(usize)) {
+    let ranges = s.ends.len();
+    for r in (0..ranges).map(|i| (home + i) % ranges) {
+        loop {
+            let b = s.next[r].0.fetch_add(1, Ordering::SeqCst);
+            if b >= s.ends[r] {
+                break;
+            }
+            if let Err(p) = catch_unwind(AssertUnwindSafe(|| run(b))) {
+                s.panic.lock().unwrap_or_else(|e| e.into_inner()).get_or_insert(p);
+            }
+            s.finished.fetch_add(1, Ordering::Release);
         }
-        if let Err(p) = catch_unwind(AssertUnwindSafe(|| run(b))) {
-            s.panic.lock().unwrap_or_else(|e| e.into_inner()).get_or_insert(p);
-        }
-        s.finished.fetch_add(1, Ordering::Release);
     }
 }
 
-/// A worker: waits for each new epoch (spinning, then parked) and claims blocks of the call.
-fn worker(s: &Shared) {
+/// Worker `home` (1 ..< threads): waits for each new epoch (spinning, then parked) and claims
+/// blocks of the call, its home range first.
+fn worker(s: &Shared, home: usize) {
     let mut seen = 0;
     loop {
         seen = wait_for_epoch(s, seen);
         if s.stop.load(Ordering::SeqCst) {
             return;
         }
-        claim_blocks(s, |b| {
+        claim_blocks(s, home, |b| {
             // SAFETY: block `b` of the call in progress is held and not yet finished, so the
             // calling thread is still inside `run` and the job it wrote before resetting `next`
             // is alive; the pointer is read only now, after the claim.
@@ -246,9 +276,10 @@ mod tests {
 
     #[test]
     fn every_block_runs_once_per_call() {
-        for threads in 1..=4 {
-            let pool = Pool::new(threads, 7);
-            let hits: Vec<AtomicU32> = (0..7).map(|_| AtomicU32::new(0)).collect();
+        // Home ranges of 7 blocks over 1..4 threads, and more threads than blocks (empty ranges).
+        for (threads, blocks) in [(1, 7), (2, 7), (3, 7), (4, 7), (3, 1), (4, 2)] {
+            let pool = Pool::new(threads, blocks);
+            let hits: Vec<AtomicU32> = (0..blocks).map(|_| AtomicU32::new(0)).collect();
             for call in 0..2_000u32 {
                 if call == 1_000 {
                     // Long enough for the workers to park: the next call must wake them.
@@ -258,8 +289,38 @@ mod tests {
                     hits[b].fetch_add(1, Ordering::Relaxed);
                 });
             }
-            assert!(hits.iter().all(|h| h.load(Ordering::Relaxed) == 2_000), "threads = {threads}");
+            assert!(
+                hits.iter().all(|h| h.load(Ordering::Relaxed) == 2_000),
+                "threads = {threads}, blocks = {blocks}"
+            );
         }
+    }
+
+    #[test]
+    fn home_ranges_split_the_blocks_in_order() {
+        let pool = Pool::new(3, 8);
+        assert_eq!(&*pool.shared.ends, &[2, 5, 8]);
+        assert_eq!((0..3).map(|r| range_start(&pool.shared, r)).collect::<Vec<_>>(), [0, 2, 5]);
+    }
+
+    #[test]
+    fn a_stalled_thread_holds_up_only_its_block() {
+        // The worker's first block blocks until the caller has run every other block: the caller
+        // must take the rest of the worker's home range (else this deadlocks).
+        let pool = Pool::new(2, 6);
+        let done = AtomicU32::new(0);
+        let stalled = AtomicU32::new(u32::MAX);
+        pool.run(&|b| {
+            if b >= 3
+                && stalled.compare_exchange(u32::MAX, b as u32, Ordering::SeqCst, Ordering::SeqCst).is_ok()
+            {
+                while done.load(Ordering::SeqCst) < 5 {
+                    std::hint::spin_loop();
+                }
+            }
+            done.fetch_add(1, Ordering::SeqCst);
+        });
+        assert_eq!(done.load(Ordering::SeqCst), 6);
     }
 
     #[test]

@@ -206,6 +206,26 @@ def test_builtin_selector_off_gives_the_same_episode(env_id, kw):
     assert np.array_equal(run(True), run(False))
 
 
+@pytest.mark.parametrize("env_id,kw", VARIANTS, ids=VARIANT_IDS)
+def test_metrics_are_off_by_default_and_change_nothing_when_on(env_id, kw):
+    def run(metrics):
+        e = gym.make(env_id, metrics=metrics, trace=True, **kw).unwrapped
+        e.action_space.seed(3)
+        out = [e.reset(seed=5)[0]]
+        for _ in range(60):
+            o, r, *_ = e.step(e.action_space.sample())
+            out.append(np.append(o, r))
+        return np.concatenate(out), e
+
+    (a, on), (b, off) = run(True), run(False)
+    assert np.array_equal(a, b) and on.digest == off.digest != ""
+    assert isinstance(on.metrics(), dict)
+    with pytest.raises(ev.ConfigError, match="metrics=True"):
+        off.metrics()
+    with pytest.raises(ev.ConfigError, match="metrics=True"):
+        gym.make(env_id, **kw).unwrapped.metrics()
+
+
 def test_example_random_policy_runs():
     out = example("random_policy").main(["--steps", "300"])
     assert [r["id"] for r in out] == IDS

@@ -94,6 +94,8 @@ pub struct Test1Sim {
     obs_pre: ObserverAcc,
     obs_post: ObserverAcc,
     obs_max_after_50ms: f64,
+    /// Accumulate the scenario metrics (windows, speed tracker, observer errors; default true).
+    metrics_on: bool,
     i_limit: f64,
     /// The f32 controller (host or target) in place of `mras` + `ctrl`, if any.
     link: Option<Box<dyn ControlLink>>,
@@ -114,7 +116,8 @@ pub struct Test1Sim {
     dc: Option<crate::dc_link::DcLinkRun>,
 }
 
-/// What the first half of a control step ([`Test1Sim::control`]) hands to the second.
+/// What the first half of a control step ([`Test1Sim::control`]) hands to the second (the
+/// controller's decision and internals at t_k stay in [`Test1Sim::last_decision`], not copied).
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Pending {
     pub(crate) k: u64,
@@ -122,8 +125,6 @@ pub(crate) struct Pending {
     /// The plant sampled at t_k.
     pub(crate) o: pmsm::MachineOutputs,
     pub(crate) speed_ref: f64,
-    /// The controller's decision and internals at t_k.
-    pub(crate) out: DriveOutput<f64>,
     pub(crate) est_speed: f64,
     pub(crate) est_theta: f64,
     /// The measured current i_αβ(k) [A] (noise included).
@@ -251,6 +252,7 @@ impl Test1Sim {
             obs_pre: ObserverAcc::default(),
             obs_post: ObserverAcc::default(),
             obs_max_after_50ms: 0.0,
+            metrics_on: true,
             i_limit: 20.0 * cfg.motor.i_max_a,
             link,
             nonideal: if cfg.inverter.is_ideal() {
@@ -371,6 +373,19 @@ impl Test1Sim {
         self.trace = Trace::disabled(SIGNALS.to_vec());
     }
 
+    /// Stops accumulating the scenario metrics (the windows, the speed tracker, the observer
+    /// errors, the field-weakening and DC-link windows): [`Self::metrics`] then reports empty
+    /// accumulators. For external control loops that judge a run by their own reward (the
+    /// gymnasium environments' default); the simulation itself is unchanged, bit for bit.
+    pub fn set_metrics_off(&mut self) {
+        self.metrics_on = false;
+    }
+
+    /// Whether the scenario metrics are accumulated (see [`Self::set_metrics_off`]).
+    pub fn metrics_enabled(&self) -> bool {
+        self.metrics_on
+    }
+
     /// Runs the built-in switching selector (`true`, the default) or skips it (`false`: for
     /// external control that replaces every switching decision; the MRAS, flux estimator, speed
     /// loop and MTPA still run, and the reported built-in decision is the last applied state).
@@ -382,7 +397,7 @@ impl Test1Sim {
     /// Advances one control period.
     pub fn step(&mut self) -> Result<()> {
         let p = self.control()?;
-        self.actuate(p, None)
+        self.actuate(&p, None)
     }
 
     /// First half of a control step (spec §3.7 steps 1–6): samples i(k), runs the observer and
@@ -437,29 +452,31 @@ impl Test1Sim {
                 (d.speed_est as f64, d.theta_est as f64, crate::precision::drive_output(&d))
             }
         };
-        let e_speed = est_speed - o.speed_mech;
-        let e_theta = pmsm::math::wrap_pi(est_theta - o.theta_elec);
-        if self.pre.contains(t) {
-            self.obs_pre.push(e_speed, e_theta);
-        }
-        if self.post.contains(t) {
-            self.obs_post.push(e_speed, e_theta);
-        }
-        if t >= 0.05 {
-            self.obs_max_after_50ms = self.obs_max_after_50ms.max(e_speed.abs());
-        }
-        if let (Some(tr), Some(d)) = (self.fw.as_mut(), out.fw.as_ref()) {
-            tr.push(d, out.flux_ref, &o, self.pre.contains(t), self.post.contains(t));
+        if self.metrics_on {
+            let e_speed = est_speed - o.speed_mech;
+            let e_theta = pmsm::math::wrap_pi(est_theta - o.theta_elec);
+            if self.pre.contains(t) {
+                self.obs_pre.push(e_speed, e_theta);
+            }
+            if self.post.contains(t) {
+                self.obs_post.push(e_speed, e_theta);
+            }
+            if t >= 0.05 {
+                self.obs_max_after_50ms = self.obs_max_after_50ms.max(e_speed.abs());
+            }
+            if let (Some(tr), Some(d)) = (self.fw.as_mut(), out.fw.as_ref()) {
+                tr.push(d, out.flux_ref, &o, self.pre.contains(t), self.post.contains(t));
+            }
         }
         self.last_out = out;
-        Ok(Pending { k, t, o, speed_ref, out, est_speed, est_theta, i_meas, sc })
+        Ok(Pending { k, t, o, speed_ref, est_speed, est_theta, i_meas, sc })
     }
 
     /// Second half of a control step: applies the controller's decision, or `action` in its
     /// place ([`crate::external`]), records the trace row and integrates the plant over [k, k+1].
-    pub(crate) fn actuate(&mut self, p: Pending, action: Option<crate::external::Action>) -> Result<()> {
-        let Pending { k, t, o, speed_ref, out, est_speed, est_theta, sc, i_meas } = p;
-        let chosen = crate::external::chosen_switch(action, out.switch);
+    pub(crate) fn actuate(&mut self, p: &Pending, action: Option<crate::external::Action>) -> Result<()> {
+        let Pending { k, t, o, speed_ref, est_speed, est_theta, sc, i_meas } = *p;
+        let chosen = crate::external::chosen_switch(action, self.last_out.switch);
         // The controller's memory of S(k) follows what is applied in place of its decision: the
         // f32 controller's own (host f32), or the f64 one's; duty cycles need the f64 controller
         // (the f32 one rebuilds v(k) from a switch state).
@@ -495,52 +512,58 @@ impl Test1Sim {
             None => s_now.voltage(v_dc),
         };
         let load = self.load_at(k);
-        let i_abc = o.i_ab.to_abc();
-        let row = Test1Row {
-            t_s: t,
-            speed_mech_rad_s: o.speed_mech,
-            speed_ref_rad_s: speed_ref,
-            speed_filtered_rad_s: out.smc.speed_filtered,
-            torque_nm: o.torque,
-            torque_ref_nm: out.torque_ref,
-            torque_est_nm: out.estimate.torque,
-            load_torque_nm: load,
-            flux_wb: o.psi_ab.norm(),
-            flux_ref_wb: out.flux_ref,
-            flux_est_wb: out.estimate.magnitude,
-            psi_alpha_wb: o.psi_ab.alpha,
-            psi_beta_wb: o.psi_ab.beta,
-            psi_alpha_est_wb: out.estimate.psi.alpha,
-            psi_beta_est_wb: out.estimate.psi.beta,
-            i_alpha_a: o.i_ab.alpha,
-            i_beta_a: o.i_ab.beta,
-            i_a_a: i_abc.a,
-            i_b_a: i_abc.b,
-            i_c_a: i_abc.c,
-            i_d_a: o.i_dq.d,
-            i_q_a: o.i_dq.q,
-            theta_elec_rad: o.theta_elec,
-            speed_est_rad_s: est_speed,
-            theta_elec_est_rad: est_theta,
-            s_a: duties.map_or(s_now.a() as u8 as f64, |d| d.0[0]),
-            s_b: duties.map_or(s_now.b() as u8 as f64, |d| d.0[1]),
-            s_c: duties.map_or(s_now.c() as u8 as f64, |d| d.0[2]),
-            v_alpha_v: v.alpha,
-            v_beta_v: v.beta,
-            i_dc_a: duties.map_or(s_now.dc_current(i_abc), |d| d.average_dc_current(i_abc)),
-        };
-        let mut cols = [0.0; Test1Row::LEN];
-        row.write(&mut cols);
-        self.trace.record(k * (self.ts * 1e9 + 0.5) as u64, &cols);
+        // The trace row (skipped when nothing records it: an environment's default).
+        if self.trace.is_recording() {
+            let out = &self.last_out;
+            let i_abc = o.i_ab.to_abc();
+            let row = Test1Row {
+                t_s: t,
+                speed_mech_rad_s: o.speed_mech,
+                speed_ref_rad_s: speed_ref,
+                speed_filtered_rad_s: out.smc.speed_filtered,
+                torque_nm: o.torque,
+                torque_ref_nm: out.torque_ref,
+                torque_est_nm: out.estimate.torque,
+                load_torque_nm: load,
+                flux_wb: o.psi_ab.norm(),
+                flux_ref_wb: out.flux_ref,
+                flux_est_wb: out.estimate.magnitude,
+                psi_alpha_wb: o.psi_ab.alpha,
+                psi_beta_wb: o.psi_ab.beta,
+                psi_alpha_est_wb: out.estimate.psi.alpha,
+                psi_beta_est_wb: out.estimate.psi.beta,
+                i_alpha_a: o.i_ab.alpha,
+                i_beta_a: o.i_ab.beta,
+                i_a_a: i_abc.a,
+                i_b_a: i_abc.b,
+                i_c_a: i_abc.c,
+                i_d_a: o.i_dq.d,
+                i_q_a: o.i_dq.q,
+                theta_elec_rad: o.theta_elec,
+                speed_est_rad_s: est_speed,
+                theta_elec_est_rad: est_theta,
+                s_a: duties.map_or(s_now.a() as u8 as f64, |d| d.0[0]),
+                s_b: duties.map_or(s_now.b() as u8 as f64, |d| d.0[1]),
+                s_c: duties.map_or(s_now.c() as u8 as f64, |d| d.0[2]),
+                v_alpha_v: v.alpha,
+                v_beta_v: v.beta,
+                i_dc_a: duties.map_or(s_now.dc_current(i_abc), |d| d.average_dc_current(i_abc)),
+            };
+            let mut cols = [0.0; Test1Row::LEN];
+            row.write(&mut cols);
+            self.trace.record(k * (self.ts * 1e9 + 0.5) as u64, &cols);
+        }
         // Leg changes at this control instant count in the window that contains it; a PWM leg with
         // 0 < d < 1 changes twice per period.
         let changes = match duties {
             Some(d) => d.leg_changes() as u64,
             None => self.s_prev.leg_changes(s_now) as u64,
         };
-        for w in [&mut self.pre, &mut self.post] {
-            if w.contains(t) {
-                w.leg_changes += changes;
+        if self.metrics_on {
+            for w in [&mut self.pre, &mut self.post] {
+                if w.contains(t) {
+                    w.leg_changes += changes;
+                }
             }
         }
         // The controller's v(k) for the next update: the commanded voltage, plus the expected
@@ -585,7 +608,7 @@ impl Test1Sim {
                     );
                     self.x = dc.state.x;
                 }
-                self.on_substep((k * n_sub + j + 1) as f64 * self.h);
+                self.after_substep(k * n_sub + j + 1);
             }
             return;
         }
@@ -600,7 +623,7 @@ impl Test1Sim {
             for j in 0..n_sub {
                 e = pmsm::nonideal::substep(m, &inv, &e, &plan, j as f64 * self.h, self.h, load);
                 self.x = e.x;
-                self.on_substep((k * n_sub + j + 1) as f64 * self.h);
+                self.after_substep(k * n_sub + j + 1);
             }
             self.nonideal_energy = e;
             self.gate_end = plan.end_levels();
@@ -615,7 +638,7 @@ impl Test1Sim {
             for j in 0..n_sub {
                 local = m.substep_rotating(&local, v0, load, self.h);
                 self.x = MachineState { theta_mech: theta0 + local.theta_mech, ..local };
-                self.on_substep((k * n_sub + j + 1) as f64 * self.h);
+                self.after_substep(k * n_sub + j + 1);
             }
             return;
         }
@@ -628,8 +651,7 @@ impl Test1Sim {
                     self.x = pwm_substep(m, &self.x, d, v_dc, j as f64 * self.h, self.h, self.ts, load)
                 }
             }
-            let t1 = (n + 1) as f64 * self.h;
-            self.on_substep(t1);
+            self.after_substep(n + 1);
         }
     }
 
@@ -650,6 +672,15 @@ impl Test1Sim {
     /// The DC-link run of `[inverter.dc_link]` (joint state, energies), `None` for the stiff V_dc.
     pub fn dc_link(&self) -> Option<&crate::dc_link::DcLinkRun> {
         self.dc.as_ref()
+    }
+
+    /// After plant sub-step `n` (counted from t = 0): the metrics on the sub-step grid at t = n·h
+    /// (nothing with the metrics off).
+    #[inline(always)]
+    fn after_substep(&mut self, n: u64) {
+        if self.metrics_on {
+            self.on_substep(n as f64 * self.h);
+        }
     }
 
     #[inline]

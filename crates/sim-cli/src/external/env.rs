@@ -52,6 +52,11 @@ pub struct EnvSettings {
     pub speed_limit_rad_s: f64,
     /// Record the trace (and its digest); off by default (cheaper steps and snapshots).
     pub trace: bool,
+    /// Accumulate the scenario metrics of `run("test1")` / `run("test2")` (windows, speed
+    /// tracker, observer errors, ...); off by default: an episode is judged by its reward, and
+    /// Test 1's windows (0.3–0.4 s, 0.8–1.0 s) lie beyond the default episode anyway. The
+    /// simulation is the same bits either way.
+    pub metrics: bool,
     /// Evaluate the built-in switching selector at every step (default true). Every action
     /// replaces its decision, so `false` saves its cost (large for the DTNC's network); the speed
     /// loop, MTPA, estimator and MRAS still run, and the raw observation's built-in decision then
@@ -74,6 +79,7 @@ impl EnvSettings {
             current_limit_a: f64::NAN,
             speed_limit_rad_s: f64::NAN,
             trace: false,
+            metrics: false,
             builtin_selector: true,
         }
     }
@@ -221,6 +227,9 @@ impl Test1Env {
         set.validate()?;
         let mut t = Test1Sim::with_network(cfg.clone(), net)?;
         t.set_trace_off();
+        if !set.metrics {
+            t.set_metrics_off();
+        }
         t.set_builtin_selector(set.builtin_selector);
         let lim = Limits::of(&cfg.motor, cfg.inverter.v_dc_v, &set);
         let x = ExternalTest1::new(t.clone());
@@ -305,6 +314,9 @@ impl GymEnv for Test1Env {
         if !self.set.trace {
             sim.set_trace_off();
         }
+        if !self.set.metrics {
+            sim.set_metrics_off();
+        }
         sim.set_builtin_selector(self.set.builtin_selector);
         self.x = ExternalTest1::new(sim);
         self.seed = Some(seed);
@@ -330,10 +342,13 @@ impl GymEnv for Test1Env {
         self.steps += 1;
         self.draw_reference();
         let done = self.x.sim.step_index() >= self.x.sim.steps_total();
-        let o = if done { self.x.obs } else { *self.x.observe()? };
+        if !done {
+            self.x.observe()?;
+        }
+        let o = &self.x.obs;
         let i = Real::sqrt(o.i_d_a * o.i_d_a + o.i_q_a * o.i_q_a);
         Ok(StepResult {
-            reward: self.reward(&o, sw),
+            reward: self.reward(o, sw),
             terminated: i > self.lim.current_a || o.speed_mech_rad_s.abs() > self.lim.speed_rad_s,
             truncated: self.steps >= self.set.episode_steps || done,
         })
@@ -343,7 +358,8 @@ impl GymEnv for Test1Env {
         let o = &self.x.obs;
         let l = &self.lim;
         let (ps, pt) = (2.0 * l.flux_wb, 2.0 * l.torque_nm);
-        let (s, c) = Real::sin_cos(o.theta_elec_rad);
+        let (s, c) = self.x.obs_sin_cos();
+        debug_assert_eq!((s, c), Real::sin_cos(o.theta_elec_rad));
         let sw = o.applied_switch as u8;
         // The legs over [k−1, k]: the applied switch state, or the duty cycles of a PWM action.
         let legs = match self.duties_prev {
@@ -424,6 +440,9 @@ impl Test2Env {
         set.validate()?;
         let mut t = Test2Sim::new(cfg)?;
         t.set_trace_off();
+        if !set.metrics {
+            t.set_metrics_off();
+        }
         t.set_builtin_selector(set.builtin_selector);
         let lim = Limits::of(&cfg.motor, cfg.inverter.v_dc_v, &set);
         let x = ExternalTest2::new(t.clone());
@@ -492,6 +511,9 @@ impl GymEnv for Test2Env {
         let mut sim = if self.set.trace { Test2Sim::new(self.template.1)? } else { self.template.0.clone() };
         if !self.set.trace {
             sim.set_trace_off();
+        }
+        if !self.set.metrics {
+            sim.set_metrics_off();
         }
         sim.set_builtin_selector(self.set.builtin_selector);
         self.x = ExternalTest2::new(sim);

@@ -80,8 +80,12 @@ impl EventLog {
                 return;
             }
         }
+        // A new chunk holds its whole capacity from the start (growing it by doubling copied
+        // each run about twice).
         let prev = self.head.take();
-        self.head = Some(Arc::new(Chunk { runs: vec![(ev, n)], prev }));
+        let mut runs = Vec::with_capacity(CHUNK_RUNS);
+        runs.push((ev, n));
+        self.head = Some(Arc::new(Chunk { runs, prev }));
     }
 
     /// Number of events.

@@ -185,13 +185,14 @@ pub const TEST1_OBS_LEN: usize = <Test1Obs as crate::trace::TraceRow>::LEN;
 impl Test1Obs {
     fn of(sim: &Test1Sim, p: &Pending) -> Self {
         let o = &p.o;
-        let e = &p.out.estimate;
+        let out = sim.last_decision();
+        let e = &out.estimate;
         let (s_prev, v_prev) = sim.applied();
         Self {
             t_s: p.t,
             speed_mech_rad_s: o.speed_mech,
             speed_ref_rad_s: p.speed_ref,
-            speed_filtered_rad_s: p.out.smc.speed_filtered,
+            speed_filtered_rad_s: out.smc.speed_filtered,
             speed_est_rad_s: p.est_speed,
             theta_elec_rad: o.theta_elec,
             theta_elec_est_rad: p.est_theta,
@@ -209,10 +210,10 @@ impl Test1Obs {
             flux_angle_est_rad: e.angle,
             sector: dtc::sector::sector(e.angle) as f64,
             torque_est_nm: e.torque,
-            torque_ref_nm: p.out.torque_ref,
-            flux_ref_wb: p.out.flux_ref,
+            torque_ref_nm: out.torque_ref,
+            flux_ref_wb: out.flux_ref,
             load_torque_nm: sim.load_at(p.k),
-            builtin_switch: p.out.switch.0 as f64,
+            builtin_switch: out.switch.0 as f64,
             applied_switch: s_prev.0 as f64,
             v_alpha_prev_v: v_prev.alpha,
             v_beta_prev_v: v_prev.beta,
@@ -233,6 +234,8 @@ pub struct ExternalTest1 {
     sim: Test1Sim,
     pending: Option<Pending>,
     obs: Test1Obs,
+    /// (sin θ_e, cos θ_e) of `obs.theta_elec_rad`, the plant's own from the sample.
+    obs_sin_cos: (f64, f64),
     log: EventLog,
     /// The pending first half-step is in the log (logged only when an input follows it before
     /// the action; otherwise the action implies it).
@@ -242,7 +245,14 @@ pub struct ExternalTest1 {
 impl ExternalTest1 {
     /// Wraps a simulation (at any step; its inputs so far are not in [`Self::log`]).
     pub fn new(sim: Test1Sim) -> Self {
-        Self { sim, pending: None, obs: Test1Obs::default(), log: EventLog::default(), observe_logged: false }
+        Self {
+            sim,
+            pending: None,
+            obs: Test1Obs::default(),
+            obs_sin_cos: (0.0, 1.0),
+            log: EventLog::default(),
+            observe_logged: false,
+        }
     }
 
     /// The simulation (read only: every input goes through this wrapper so that the log is
@@ -256,6 +266,12 @@ impl ExternalTest1 {
         &self.log
     }
 
+    /// (sin θ_e, cos θ_e) of the last observation's `theta_elec_rad`: the values the plant
+    /// sampled it with (the same function of the same angle, computed once).
+    pub fn obs_sin_cos(&self) -> (f64, f64) {
+        self.obs_sin_cos
+    }
+
     /// True when the scenario's last step was taken.
     pub fn done(&self) -> bool {
         self.pending.is_none() && self.sim.step_index() >= self.sim.steps_total()
@@ -266,6 +282,7 @@ impl ExternalTest1 {
         if self.pending.is_none() {
             let p = self.sim.control()?;
             self.obs = Test1Obs::of(&self.sim, &p);
+            self.obs_sin_cos = p.sc;
             self.pending = Some(p);
         }
         Ok(&self.obs)
@@ -274,10 +291,12 @@ impl ExternalTest1 {
     /// Applies `action` (`None`: the built-in decision) over [k, k+1] and integrates the plant.
     pub fn act(&mut self, action: Option<Action>) -> Result<()> {
         self.observe()?;
-        let p = self.pending.take().expect("observed above");
         self.log.push(Event::Act(action));
         self.observe_logged = false;
-        self.sim.actuate(p, action)
+        // The pending half-step is read in place (not moved out: a copy per step).
+        let r = self.sim.actuate(self.pending.as_ref().expect("observed above"), action);
+        self.pending = None;
+        r
     }
 
     /// Logs the pending first half-step before an input that follows it.

@@ -1,6 +1,7 @@
 use super::env::{EnvSettings, GymEnv, Test1Env, Test2Env};
 use super::*;
 use crate::config::load_test1;
+use pmsm::math::Real;
 use crate::test2::load_config;
 
 fn sim1() -> Test1Sim {
@@ -189,4 +190,61 @@ fn skipping_the_built_in_selector_changes_nothing_under_external_switch_states()
         assert_eq!(b2.observe().unwrap().builtin_switch, c.map(f64::from));
     }
     assert_eq!(a2.sim().trace().digest(), b2.sim().trace().digest());
+}
+
+#[test]
+fn metrics_off_is_the_same_simulation_without_the_accumulators() {
+    // Test 1 with windows inside the run, so that metrics on has something to accumulate.
+    let cfg = "[scenario]\nwindow_pre_s = [0.01, 0.02]\nwindow_post_s = [0.03, 0.04]\n";
+    let mk = |metrics: bool| {
+        let mut s = Test1Sim::new(load_test1(cfg, &[]).unwrap()).unwrap();
+        if !metrics {
+            s.set_metrics_off();
+        }
+        ExternalTest1::new(s)
+    };
+    let (mut on, mut off) = (mk(true), mk(false));
+    assert!(on.sim().metrics_enabled() && !off.sim().metrics_enabled());
+    for k in 0..2_500 {
+        on.step(Some(action(k))).unwrap();
+        off.step(Some(action(k))).unwrap();
+        assert_eq!(on.observe().unwrap().to_array(), off.observe().unwrap().to_array());
+        assert_eq!(on.obs_sin_cos(), Real::sin_cos(on.observe().unwrap().theta_elec_rad));
+    }
+    assert_eq!(on.sim().trace().digest(), off.sim().trace().digest());
+    assert_eq!(on.sim().plant_state(), off.sim().plant_state());
+    let (m_on, m_off) = (on.sim().metrics(), off.sim().metrics());
+    for (w_on, w_off) in [(m_on.windows.pre, m_off.windows.pre), (m_on.windows.post, m_off.windows.post)] {
+        assert!(w_on.switching_frequency_hz > 0.0 && w_on.torque_mean_nm.is_finite(), "{w_on:?}");
+        assert_eq!(w_off.switching_frequency_hz, 0.0, "nothing counted with the metrics off");
+    }
+
+    // Test 2: the same trace, no accumulated statistics.
+    let mut v = sim2();
+    v.set_metrics_off();
+    let (mut a2, mut b2) = (ExternalTest2::new(sim2()), ExternalTest2::new(v));
+    for k in 0..400u64 {
+        let a = Action2::switch([(k % 8) as u8, ((k / 3) % 8) as u8]).unwrap();
+        a2.step(Some(a)).unwrap();
+        b2.step(Some(a)).unwrap();
+    }
+    assert_eq!(a2.sim().trace().digest(), b2.sim().trace().digest());
+    assert_eq!(a2.sim().state(), b2.sim().state());
+    assert!(!b2.sim().metrics_enabled());
+    assert!(a2.sim().metrics().friction_utilisation_max > 0.0);
+    assert_eq!(b2.sim().metrics().friction_utilisation_max, 0.0);
+}
+
+#[test]
+fn env_metrics_setting_reaches_the_simulation() {
+    let on = EnvSettings { metrics: true, ..EnvSettings::test1() };
+    let e = Test1Env::new(load_test1("", &[]).unwrap(), None, on).unwrap();
+    assert!(e.inner().sim().metrics_enabled());
+    let mut e = Test1Env::new(load_test1("", &[]).unwrap(), None, EnvSettings::test1()).unwrap();
+    e.reset(0).unwrap();
+    assert!(!e.inner().sim().metrics_enabled(), "off by default");
+    let mut v = Test2Env::new(load_config("", &[]).unwrap(), EnvSettings { metrics: true, ..EnvSettings::test2() })
+        .unwrap();
+    v.reset(0).unwrap();
+    assert!(v.inner().sim().metrics_enabled());
 }

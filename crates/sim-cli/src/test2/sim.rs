@@ -46,6 +46,8 @@ pub struct Test2Sim {
     speed_override: Option<f64>,
     i_limit: f64,
     acc: Test2Acc,
+    /// Accumulate the scenario metrics (default true; see [`Test2Sim::set_metrics_off`]).
+    metrics_on: bool,
     /// `fast` scheme: the vehicle step in progress ([`super::multirate`]).
     window: Window,
     /// The inverters' DC links of `[inverter.dc_link]`, `None` for the stiff V_dc (boxed: the
@@ -135,6 +137,7 @@ impl Test2Sim {
             speed_override: None,
             i_limit: 20.0 * cfg.motor.i_max_a,
             acc: Test2Acc::new(s, n_sec, step_ns * u64::from(c.speed_divider)),
+            metrics_on: true,
             window: Window::default(),
             dc: cfg
                 .inverter
@@ -201,6 +204,19 @@ impl Test2Sim {
     /// first step.
     pub fn set_trace_off(&mut self) {
         self.trace = Trace::disabled(SIGNALS.to_vec());
+    }
+
+    /// Stops accumulating the scenario metrics of [`Self::metrics`] (windows, master-switch and
+    /// swing statistics, ...; the energy balance is the state's and stays): for external control
+    /// loops with their own reward (the gymnasium environments' default). The simulation itself
+    /// is unchanged, bit for bit.
+    pub fn set_metrics_off(&mut self) {
+        self.metrics_on = false;
+    }
+
+    /// Whether the scenario metrics are accumulated (see [`Self::set_metrics_off`]).
+    pub fn metrics_enabled(&self) -> bool {
+        self.metrics_on
     }
 
     /// Runs both drives' switching selectors (`true`, the default) or skips them (`false`: for
@@ -412,10 +428,15 @@ impl Test2Sim {
     /// Records step `k`: the trace row (every step enters the digest) and the metrics.
     fn record(&mut self, k: u64, sample: &Sample) {
         let p = &self.p;
-        let mut row = [0.0; N_COLS];
-        sample.row(p).write(&mut row);
         let t_ns = k * self.step_ns;
-        self.trace.record(t_ns, &row);
+        if self.trace.is_recording() {
+            let mut row = [0.0; N_COLS];
+            sample.row(p).write(&mut row);
+            self.trace.record(t_ns, &row);
+        }
+        if !self.metrics_on {
+            return;
+        }
         let v = &sample.x.vehicle;
         let speed: [f64; 4] = core::array::from_fn(|i| p.motor_speed_mech(v.wheel_speed[i]));
         let step = StepSample {

@@ -22,7 +22,10 @@ Importing this module registers three environments (gymnasium >= 1.0)::
 The built-in speed loop, MTPA, flux estimator and MRAS keep running: the agent replaces the
 switching layer and can read the references T*, ψ* they make (entries ``torque_ref``,
 ``flux_ref``), or ignore them. ``builtin_selector=False`` skips the built-in switching selector
-(its decision is replaced anyway): the same episode at a lower cost. ``env.unwrapped.raw()`` gives the unnormalised observation in SI
+(its decision is replaced anyway): the same episode at a lower cost. The scenario metrics of
+``run("test1")`` / ``run("test2")`` (windows, speed tracker, observer errors) are not accumulated
+unless ``metrics=True`` (then ``env.unwrapped.metrics()`` returns them; the steps are the same
+bits either way, about 9 % cheaper without). ``env.unwrapped.raw()`` gives the unnormalised observation in SI
 units (true and estimated flux and torque, the sector, the built-in decision, ...).
 
 Conventions (those of gym-electric-motor where sensible):
@@ -85,6 +88,7 @@ _SETTINGS = (
     "current_limit_a",
     "speed_limit_rad_s",
     "trace",
+    "metrics",
     "builtin_selector",
 )
 
@@ -160,7 +164,8 @@ class _Env(gym.Env):
         return self._core.window()
 
     def metrics(self) -> dict:
-        """The engine's metrics of the episode so far."""
+        """The engine's metrics of the episode so far (built with ``metrics=True``; else a
+        ``ConfigError``)."""
         return self._core.metrics()
 
     @property
