@@ -4,15 +4,17 @@
 //! `benches/peers/gem_vs_evtraction.sh`. Prints one JSON line: best wall time of `--repeats` runs,
 //! periods/s and the run's digest.
 //!
-//! `--scheme fast|reference` picks the integration scheme (default `fast`); `--trace-off` skips
-//! recording the trace rows and their digest (what an agent stepping the plant would pay);
-//! `--steps N` runs the first N periods only.
+//! `--scheme fast|reference|fast-rk6` picks the integration scheme (default `fast`; `fast-rk6`:
+//! `fast` with one RK6 step per period, `integrator.method = "rk6"`, `n_sub = 1`, the gymnasium
+//! environments' default); `--trace-off` skips recording the trace rows and their digest and the
+//! scenario metrics (what an agent stepping the plant would pay); `--steps N` runs the first N
+//! periods only.
 //!
 //! `cargo run --release -p evtraction-benches --example closed_loop_1s -- [--scheme S] [--repeats N] [--trace-off]`
 #![allow(missing_docs)]
 
 use evtraction::config::{ControllerKind, SpeedSource, Test1Config};
-use evtraction::integrator::IntegratorConfig;
+use evtraction::integrator::{IntegratorConfig, Method};
 use evtraction::test1::Test1Sim;
 use std::time::Instant;
 
@@ -31,7 +33,8 @@ fn main() {
     cfg.integrator = match scheme.as_str() {
         "fast" => IntegratorConfig::default(),
         "reference" => IntegratorConfig::reference(),
-        other => panic!("--scheme fast|reference, got {other}"),
+        "fast-rk6" => IntegratorConfig { method: Method::Rk6, n_sub: 1, ..IntegratorConfig::default() },
+        other => panic!("--scheme fast|reference|fast-rk6, got {other}"),
     };
     let mut best = f64::INFINITY;
     let mut digest = String::new();
@@ -41,6 +44,7 @@ fn main() {
         let mut sim = Test1Sim::new(cfg.clone()).expect("the DTC + encoder configuration is valid");
         if trace_off {
             sim.set_trace_off();
+            sim.set_metrics_off();
         }
         steps = arg("--steps").map(|v| v.parse().expect("--steps N")).unwrap_or(sim.steps_total());
         let t = Instant::now();

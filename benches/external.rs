@@ -47,10 +47,13 @@ fn env_step(c: &mut Criterion) {
     let mut cfg = test1_cfg();
     cfg.control.controller = evtraction::config::ControllerKind::Dtc;
     cfg.control.speed_source = evtraction::config::SpeedSource::Encoder;
+    // The environments' default plant step (`evtraction_rs.envs`): one RK6 step per period.
+    cfg.integrator.method = evtraction::integrator::Method::Rk6;
+    cfg.integrator.n_sub = 1;
     let mut e = Test1Env::new(cfg, None, EnvSettings::test1()).expect("valid");
     e.reset(0).expect("resets");
     let mut k = 0u8;
-    c.bench_function("test1 env step (DTC references, encoder)", |b| {
+    c.bench_function("test1 env step (DTC references, encoder, RK6 x 1)", |b| {
         b.iter(|| {
             k = (k + 1) % 8;
             let r = e.step(Action::switch(k).expect("0..7")).expect("steps");

@@ -2,10 +2,10 @@
 //! the digest: a target for `perf record` / `valgrind --tool=callgrind` (spec of the run: the
 //! defaults of `Test1Config`; `--reference` for the `reference` integration scheme, `--dtc` for the
 //! conventional DTC with the encoder). `--env N` instead takes N steps of the gymnasium
-//! environment's Rust core (`Test1Env`, its defaults: DTC references, encoder, trace and
-//! metrics off) with a fixed cycle of switch actions, writing each normalised observation as
-//! `VectorEnv` does, and prints the summed reward and observations: the target for profiling an
-//! environment step.
+//! environment's Rust core (`Test1Env` with the Python environments' defaults: DTC references,
+//! encoder, one RK6 step per period, trace and metrics off) with a fixed cycle of switch
+//! actions, writing each normalised observation as `VectorEnv` does, and prints the summed reward
+//! and observations: the target for profiling an environment step.
 
 use evtraction::external::Action;
 use evtraction::external::env::{EnvSettings, GymEnv, Test1Env};
@@ -15,6 +15,9 @@ fn env_loop(n: u64) -> f64 {
     let mut cfg = evtraction::config::Test1Config::default();
     cfg.control.controller = evtraction::config::ControllerKind::Dtc;
     cfg.control.speed_source = evtraction::config::SpeedSource::Encoder;
+    // The environments' default plant step (`evtraction_rs.envs`): one RK6 step per period.
+    cfg.integrator.method = evtraction::integrator::Method::Rk6;
+    cfg.integrator.n_sub = 1;
     let mut e = Test1Env::new(cfg, None, EnvSettings::test1()).expect("the configuration is valid");
     e.reset(0).expect("resets");
     let (mut sum, mut obs) = (0.0, [0f32; Test1Env::OBS_LEN]);

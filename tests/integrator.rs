@@ -241,3 +241,88 @@ fn test2_hs_metrics_of_the_fast_scheme_are_within_the_tolerances_of_reference() 
     let (f, _) = crate::test2::hs();
     test2_agrees("hs", evtraction::test2::Variant::Hs, f);
 }
+
+/// `integrator.method = "rk6"` with one sub-step per period (h = T_s = 20 µs), the setting of the
+/// gymnasium environments and of the peer comparison at equal accuracy: the open-loop currents
+/// against the exact solution (the reference CSV case and Test 1's cases up to 518 rad/s) and
+/// the angle-addition plant with a held αβ voltage against a converged solution.
+#[test]
+fn rk6_with_one_sub_step_per_period_is_more_accurate_than_rk4_with_four() {
+    use evtraction::integrator::Method;
+    let rk6 = IntegratorConfig { method: Method::Rk6, n_sub: 1, ..IntegratorConfig::default() };
+    let rk4 = IntegratorConfig::default();
+    let csv_case = |integrator| OpenLoopConfig {
+        t_end_s: 5e-3,
+        dt_s: 20e-6,
+        speed_mech_rad_s: 200.0,
+        vd_v: -20.0,
+        vq_v: 80.0,
+        integrator,
+        ..OpenLoopConfig::default()
+    };
+    let (e6, e4) = (open_loop_error(&csv_case(rk6)), open_loop_error(&csv_case(rk4)));
+    println!("CSV case: rk6 x 1 {e6:.2e} A, rk4 x 4 {e4:.2e} A");
+    // GEM's default solver (scipy dopri5) reaches 8.4e-12 A on this case (benches/peers).
+    assert!(e6 < 8.4e-12 && e6 < e4, "rk6 x 1 {e6:e} A, rk4 x 4 {e4:e} A");
+    for (w, vd, vq) in [
+        (0.0, 10.0, 5.0),
+        (50.0, -5.0, 30.0),
+        (400.0, -60.0, 190.0),
+        (-300.0, 40.0, -150.0),
+        (518.0, 0.0, 230.0),
+    ] {
+        let cfg = |integrator| OpenLoopConfig {
+            speed_mech_rad_s: w,
+            vd_v: vd,
+            vq_v: vq,
+            t_end_s: 0.01,
+            dt_s: 1e-4,
+            integrator,
+            ..Default::default()
+        };
+        let (e6, e4) = (open_loop_error(&cfg(rk6)), open_loop_error(&cfg(rk4)));
+        println!("open loop Ω={w} vd={vd} vq={vq}: rk6 x 1 {e6:.2e} A, rk4 x 4 {e4:.2e} A");
+        assert!(e6 < 1e-10 && e6 <= e4.max(1e-12), "Ω={w}: rk6 x 1 {e6:e} A, rk4 x 4 {e4:e} A");
+    }
+    let m = Machine::new(MotorParams::default(), MechParams::default()).unwrap();
+    let ts = 20e-6;
+    for (w0, theta0) in [(400.0, 0.3), (150.0, 2.0), (-250.0, 5.5), (520.0, 1.1)] {
+        let (mut six, mut four) = (m.initial_state(w0, theta0), m.initial_state(w0, theta0));
+        let mut fine = six;
+        let (mut worst6, mut worst4) = (0.0f64, 0.0f64);
+        let mut seed = 12345u64;
+        for _ in 0..500 {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            let s = SwitchState::ACTIVE[(seed >> 33) as usize % 6];
+            let v: AlphaBeta<f64> = s.voltage(400.0);
+            let period = |x: MachineState, n: u32| {
+                let (_, sc) = m.outputs_and_angle(&x);
+                let v0 = m.period_voltage(v, sc);
+                let mut l = MachineState { theta_mech: 0.0, ..x };
+                for _ in 0..n {
+                    l = if n == 1 {
+                        m.substep_rotating_rk6(&l, v0, 5.0, ts)
+                    } else {
+                        m.substep_rotating(&l, v0, 5.0, ts / f64::from(n))
+                    };
+                }
+                MachineState { theta_mech: x.theta_mech + l.theta_mech, ..l }
+            };
+            six = period(six, 1);
+            four = period(four, 4);
+            let h = ts / 256.0;
+            for _ in 0..256 {
+                fine = rk4_step(&fine, 0.0, h, |_, x| m.derivative(x, v, 5.0));
+            }
+            let i = m.current_dq(fine.psi);
+            let err = |x: &MachineState| {
+                let a = m.current_dq(x.psi);
+                (a.d - i.d).abs().max((a.q - i.q).abs())
+            };
+            worst6 = worst6.max(err(&six));
+            worst4 = worst4.max(err(&four));
+        }
+        println!("angle addition Ω0 = {w0}: rk6 x 1 {worst6:.2e} A, rk4 x 4 {worst4:.2e} A");
+        assert!(worst6 < 1e-9 && worst6 < worst4, "Ω0 = {w0}: rk6 x 1 {worst6:e} A, rk4 x 4 {worst4:e} A");
+    }
+}

@@ -37,16 +37,20 @@ echo "== running (${STEPS} steps of 20 µs each)"
 {
   # Open-loop error against the exact solution, both engines, at every step used below.
   for n in 1 2 4 6 8; do "$BIN" --openloop --substeps "$n"; done
+  for n in 1 2; do "$BIN" --openloop --substeps "$n" --rk6; done
   "$work/venv/bin/python" benches/peers/gem_step.py --openloop
   # Plant level: both schemes (`reference`: every RK4 stage its own sin/cos; `fast`: one own-kernel
   # sin/cos per period, rotations by angle addition).
   "$BIN" --steps "$STEPS" --substeps 4
   "$BIN" --steps "$STEPS" --substeps 1
   for n in 1 2 4 6 8; do "$BIN" --steps "$STEPS" --substeps "$n" --fast; done
+  # Butcher's sixth-order method (`integrator.method = "rk6"`), one and two steps per period.
+  for n in 1 2; do "$BIN" --steps "$STEPS" --substeps "$n" --fast --rk6; done
   # The full closed loop per control period (plant + DTC + SMC + MTPA, encoder), trace recorded.
   "$CL" --scheme fast
   "$CL" --scheme reference
   "$CL" --scheme fast --trace-off
+  "$CL" --scheme fast-rk6 --trace-off
   "$work/venv/bin/python" benches/peers/gem_step.py --steps "$STEPS"
 } | tee "$work/results.jsonl"
 echo "== load average after: $(cut -d' ' -f1-3 /proc/loadavg)"
@@ -59,10 +63,10 @@ for r in rows:
     if r.get("case") == "openloop":
         err[(r["engine"].split()[0], r["solver"])] = r["max_abs_error_a"]
 def our_err(solver):
-    # rk4x4-fast -> rk4x4; the closed loop runs at Test 1's 4 sub-steps
+    # rk4x4-fast -> rk4x4; the closed loop runs at Test 1's 4 RK4 sub-steps, or one RK6 step
     base = solver.replace("-fast", "")
     if base.startswith("closed-loop"):
-        base = "rk4x4"
+        base = "rk6x1" if base.endswith("rk6") else "rk4x4"
     return err.get(("evtraction", base))
 timed = [r for r in rows if "steps_per_s" in r]
 ours = [r for r in timed if r["engine"] == "evtraction"]

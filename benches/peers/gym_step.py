@@ -5,9 +5,10 @@ Times, in one process: (1) one ``evtraction/IPMSM-DTC-v0`` environment made with
 switching sequence of gem_step.py, with the built-in selector on and off; (2)
 ``evtraction_rs.envs.VectorEnv`` with 64 environments, one and two threads, selector on and off,
 with the split of the wall time into the native stepping loop (GIL released) and the rest
-(Python, argument conversion, array allocation), and with two RK4 sub-steps per period instead of
-four (``integrator.n_sub = 2``: 6.7e-10 A open-loop error against GEM's 8.4e-12 A, so not at equal
-accuracy; PERFORMANCE.md); (3) ``snapshot()`` + ``restore()`` of that environment from Python
+(Python, argument conversion, array allocation); the environments' default plant step is one
+RK6 step per period (open-loop error 6.9e-13 A against GEM's 8.4e-12 A on the reference case,
+PERFORMANCE.md), and the same vector with Test 1's four RK4 sub-steps (4.2e-11 A) is timed
+beside it; (3) ``snapshot()`` + ``restore()`` of that environment from Python
 (trace off). Each ``VectorEnv`` figure is the median of ``--repeats`` timed runs, each on a fresh
 vector (the machine is shared: one run can land on a busy moment); the runs are listed too.
 Prints one JSON line per measurement.
@@ -59,14 +60,14 @@ def vector_once(steps: int, n: int, threads: int, selector: bool, extra: dict) -
     return time.perf_counter() - t0, v._core.native_seconds
 
 
-def vector(steps: int, n: int, threads: int, selector: bool = True, n_sub: int | None = None,
+def vector(steps: int, n: int, threads: int, selector: bool = True, rk4x4: bool = False,
            repeats: int = 3) -> dict:
-    extra = {} if n_sub is None else {"integrator": {"n_sub": n_sub}}
+    extra = {"integrator": {"method": "rk4", "n_sub": 4}} if rk4x4 else {}
     runs = sorted(vector_once(steps, n, threads, selector, extra) for _ in range(max(1, repeats)))
     dt, native = runs[len(runs) // 2]
     level = f"VectorEnv {n} envs, {threads} thread(s)" + ("" if selector else ", builtin_selector=False")
-    if n_sub is not None:
-        level += f", integrator.n_sub={n_sub}"
+    if rk4x4:
+        level += ", integrator rk4 x 4 (Test 1's)"
     return {"engine": "evtraction_rs " + evtraction_rs.__version__, "level": level,
             "steps": steps * n, "seconds": round(dt, 6), "steps_per_s": round(steps * n / dt, 1),
             "native_s": round(native, 6), "per_call_us": round(dt / steps * 1e6, 2),
@@ -99,9 +100,9 @@ def main() -> None:
     for th in (1, 2):
         for sel in (True, False):
             print(json.dumps(vector(a.vec_steps, 64, th, sel, repeats=a.repeats)), flush=True)
-    # RK4 x 2 per period (10 µs): cheaper, less accurate than GEM's default solver (PERFORMANCE.md).
+    # Test 1's plant integrator (four RK4 sub-steps, 5 µs) instead of the environments' RK6 x 1.
     for th in (1, 2):
-        print(json.dumps(vector(a.vec_steps, 64, th, False, n_sub=2, repeats=a.repeats)), flush=True)
+        print(json.dumps(vector(a.vec_steps, 64, th, True, rk4x4=True, repeats=a.repeats)), flush=True)
     print(json.dumps(snapshot(50_000)), flush=True)
 
 

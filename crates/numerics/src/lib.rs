@@ -22,6 +22,6 @@ pub mod real;
 pub mod validate;
 
 pub use gateway::Kernels;
-pub use ode::{OdeState, rk4_step, rk4_step_from_k1};
+pub use ode::{OdeState, rk4_step, rk4_step_from_k1, rk6_step};
 pub use real::{PI, Real, TAU, wrap_2pi, wrap_pi};
 pub use validate::{ParamError, finite, in_range, non_negative, positive};

@@ -1,4 +1,6 @@
-//! Classic fixed-step fourth-order Runge–Kutta (spec motor-control §1.4, spec vehicle §7).
+//! Fixed-step Runge–Kutta: the classic fourth-order method (spec motor-control §1.4, spec vehicle
+//! §7) and Butcher's seven-stage sixth-order method ([`rk6_step`], an option of the `fast`
+//! integration scheme, spec motor-control Decision "Plant integration (v1.2)").
 //!
 //! The state is any type that can form `x + k·dx` ([`OdeState`]). The order of floating-point
 //! operations is fixed — k₁, k₂, k₃, k₄, then x.axpy(h/6, k₁).axpy(h/3, k₂).axpy(h/3, k₃)
@@ -45,9 +47,93 @@ pub fn rk4_step_from_k1<S: OdeState>(x: &S, t: f64, h: f64, k1: &S, mut f: impl 
     x.axpy(h6, k1).axpy(h3, &k2).axpy(h3, &k3).axpy(h6, &k4)
 }
 
+/// One step of Butcher's seven-stage, sixth-order Runge–Kutta method (J. C. Butcher, "On
+/// Runge–Kutta processes of high order", J. Austral. Math. Soc. 4, 1964; rational tableau):
+///
+/// | c | a |
+/// |---|---|
+/// | 1/3 | 1/3 |
+/// | 2/3 | 0, 2/3 |
+/// | 1/3 | 1/12, 1/3, −1/12 |
+/// | 1/2 | −1/16, 9/8, −3/16, −3/8 |
+/// | 1/2 | 0, 9/8, −3/8, −3/4, 1/2 |
+/// | 1 | 9/44, −9/11, 63/44, 18/11, 0, −16/11 |
+///
+/// b = (11/120, 0, 27/40, 27/40, −4/15, −4/15, 11/120). Stage i is x.axpy(h·a_i1, k₁).axpy(h·a_i2,
+/// k₂)… in that order, skipping the zero entries, and the result x.axpy(h·b₁, k₁).axpy(h·b₃, k₃)…
+/// likewise: a fixed order, bit-reproducible. Its local error is O(h⁷): halving h divides the
+/// global error by ≈ 64 (tested), where RK4's falls by 16, so one step of it replaces several
+/// RK4 sub-steps at a smaller error for seven right-hand sides.
+#[inline]
+pub fn rk6_step<S: OdeState>(x: &S, t: f64, h: f64, mut f: impl FnMut(f64, &S) -> S) -> S {
+    let k1 = f(t, x);
+    let k2 = f(t + h * (1.0 / 3.0), &x.axpy(h * (1.0 / 3.0), &k1));
+    let k3 = f(t + h * (2.0 / 3.0), &x.axpy(h * (2.0 / 3.0), &k2));
+    let x4 = x.axpy(h * (1.0 / 12.0), &k1).axpy(h * (1.0 / 3.0), &k2).axpy(h * (-1.0 / 12.0), &k3);
+    let k4 = f(t + h * (1.0 / 3.0), &x4);
+    let x5 = x
+        .axpy(h * (-1.0 / 16.0), &k1)
+        .axpy(h * (9.0 / 8.0), &k2)
+        .axpy(h * (-3.0 / 16.0), &k3)
+        .axpy(h * (-3.0 / 8.0), &k4);
+    let k5 = f(t + h * 0.5, &x5);
+    let x6 = x
+        .axpy(h * (9.0 / 8.0), &k2)
+        .axpy(h * (-3.0 / 8.0), &k3)
+        .axpy(h * (-3.0 / 4.0), &k4)
+        .axpy(h * 0.5, &k5);
+    let k6 = f(t + h * 0.5, &x6);
+    let x7 = x
+        .axpy(h * (9.0 / 44.0), &k1)
+        .axpy(h * (-9.0 / 11.0), &k2)
+        .axpy(h * (63.0 / 44.0), &k3)
+        .axpy(h * (18.0 / 11.0), &k4)
+        .axpy(h * (-16.0 / 11.0), &k6);
+    let k7 = f(t + h, &x7);
+    x.axpy(h * (11.0 / 120.0), &k1)
+        .axpy(h * (27.0 / 40.0), &k3)
+        .axpy(h * (27.0 / 40.0), &k4)
+        .axpy(h * (-4.0 / 15.0), &k5)
+        .axpy(h * (-4.0 / 15.0), &k6)
+        .axpy(h * (11.0 / 120.0), &k7)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Butcher's tableau is of order 6 on a nonlinear, non-autonomous system (a driven pendulum
+    /// with a quadrature): the global error over [0, 2] falls by ≈ 64 per halving of h, against a
+    /// reference of 2 560 steps (its own error ≈ 1e-19, below f64's resolution of the states).
+    #[test]
+    fn rk6_is_sixth_order_on_a_nonlinear_system() {
+        let f = |t: f64, y: &[f64; 3]| [y[1], -libm::sin(y[0]) + 0.3 * libm::cos(t), y[0] * y[1]];
+        let solve = |n: u32| {
+            let h = 2.0 / f64::from(n);
+            let mut y = [0.5, 0.0, 0.0];
+            for k in 0..n {
+                y = rk6_step(&y, f64::from(k) * h, h, f);
+            }
+            y
+        };
+        let reference = solve(2_560);
+        let err = |n| solve(n).iter().zip(&reference).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        let (e10, e20, e40) = (err(10), err(20), err(40));
+        // The same problem in 40-digit arithmetic (mpmath) gives 1.2247e-8, 1.8469e-10, 2.8238e-12.
+        assert!((e10 / 1.2247e-8 - 1.0).abs() < 1e-3, "{e10:e}");
+        for (ratio, what) in [(e10 / e20, "10 → 20"), (e20 / e40, "20 → 40")] {
+            assert!((60.0..70.0).contains(&ratio), "{what}: error ratio {ratio}");
+        }
+    }
+
+    #[test]
+    fn rk6_integrates_polynomials_of_degree_6_exactly() {
+        // ẋ = 7 t⁶ (x(0) = 0): exact x = t⁷ needs order 7; t⁶ (ẋ = 6 t⁵) is exact at order 6.
+        let x = rk6_step(&0.0, 0.0, 1.0, |t, _| 6.0 * t * t * t * t * t);
+        assert!((x - 1.0).abs() < 4.0 * f64::EPSILON, "{x}");
+        let y = rk6_step(&0.0, 0.0, 1.0, |t, _| 7.0 * t * t * t * t * t * t);
+        assert!((y - 1.0).abs() > 1e-6, "order 7 would be exact too: {y}");
+    }
 
     #[test]
     fn fourth_order_on_exponential() {

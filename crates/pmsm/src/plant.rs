@@ -308,6 +308,19 @@ impl<M: Magnetics> Machine<M> {
         crate::rk4_step(x, 0.0, h, |_, s| self.derivative_rotating(s, v_dq0, load_torque))
     }
 
+    /// [`Self::substep_rotating`] with Butcher's sixth-order method ([`crate::rk6_step`], seven
+    /// stages) instead of RK4: the `fast` scheme's `integrator.method = "rk6"`.
+    #[inline]
+    pub fn substep_rotating_rk6(
+        &self,
+        x: &MachineState,
+        v_dq0: Dq<f64>,
+        load_torque: f64,
+        h: f64,
+    ) -> MachineState {
+        crate::rk6_step(x, 0.0, h, |_, s| self.derivative_rotating(s, v_dq0, load_torque))
+    }
+
     /// The held stationary-frame voltage in the rotor frame of the period start, v_dq,k [V], from the
     /// period's (sin θ_e,k, cos θ_e,k) (see [`Self::outputs_and_angle`]).
     #[inline]

@@ -41,6 +41,30 @@ impl Scheme {
     }
 }
 
+/// The Runge–Kutta method of the machines' sub-steps in the `fast` scheme.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Method {
+    /// The classic fourth-order method (four stages), the default.
+    #[default]
+    Rk4,
+    /// Butcher's sixth-order method (seven stages, `numerics::rk6_step`): one sub-step per
+    /// period is more accurate than four of RK4 at under half the right-hand sides. Test 1 and
+    /// the open loop: the periods of a held switch state and the PWM periods (one step per
+    /// piece between switching instants); the non-ideal inverter and the DC link keep RK4.
+    Rk6,
+}
+
+impl Method {
+    /// Name as written in TOML.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Rk4 => "rk4",
+            Self::Rk6 => "rk6",
+        }
+    }
+}
+
 /// Largest vehicle step H of the multirate scheme [s] (vehicle Decision 11).
 pub const MAX_VEHICLE_STEP_S: f64 = 1e-4;
 
@@ -58,6 +82,9 @@ pub struct IntegratorConfig {
     /// 1 sub-step reaches 1.6e-8 A at 68 rad/s); `docs/PERFORMANCE.md`. The `reference` scheme
     /// takes `control.n_sub` (4).
     pub n_sub: u32,
+    /// `fast` scheme: the method of those sub-steps, `"rk4"` (default) or `"rk6"` ([`Method`];
+    /// Test 1 and the open loop only). Ignored by `reference`, which is RK4.
+    pub method: Method,
     /// Test 2, `fast` scheme: the vehicle step H in whole control periods, H = n·T_s ≤ 1e-4 s
     /// (vehicle Decision 11). Default 5 (H = 100 µs at T_s = 20 µs). Ignored by `reference` and by
     /// the single-motor scenarios.
@@ -66,7 +93,7 @@ pub struct IntegratorConfig {
 
 impl Default for IntegratorConfig {
     fn default() -> Self {
-        Self { scheme: Scheme::Fast, n_sub: 4, vehicle_periods: 5 }
+        Self { scheme: Scheme::Fast, n_sub: 4, method: Method::Rk4, vehicle_periods: 5 }
     }
 }
 
@@ -86,6 +113,14 @@ impl IntegratorConfig {
         match self.scheme {
             Scheme::Fast => self.n_sub,
             Scheme::Reference => control_n_sub,
+        }
+    }
+
+    /// The machines' Runge–Kutta method in force: `method` (`fast`) or RK4 (`reference`).
+    pub fn method_in_force(&self) -> Method {
+        match self.scheme {
+            Scheme::Fast => self.method,
+            Scheme::Reference => Method::Rk4,
         }
     }
 
@@ -112,6 +147,16 @@ impl IntegratorConfig {
     /// Validates for Test 2 with the control period `ts` [s] (H ≤ 1e-4 s), naming the field.
     pub fn validate(&self, ts: f64) -> Result<()> {
         self.validate_fields()?;
+        if self.method_in_force() != Method::Rk4 {
+            return Err(config_err(
+                "integrator.method",
+                format!(
+                    "`{}` is for Test 1 and the open loop; Test 2's multirate step integrates the machines' \
+                     torque with RK4's weights (use \"rk4\")",
+                    self.method.name()
+                ),
+            ));
+        }
         let h = self.vehicle_periods as f64 * ts;
         if self.scheme == Scheme::Fast && h > MAX_VEHICLE_STEP_S * (1.0 + 1e-12) {
             return Err(config_err(
@@ -143,6 +188,18 @@ mod tests {
         assert_eq!(IntegratorConfig::test2_default().substeps(4), 2);
         assert_eq!(IntegratorConfig::reference().substeps(4), 4);
         assert!(IntegratorConfig { n_sub: 0, ..c }.validate_fields().is_err());
+        let r6: IntegratorConfig = toml::from_str("method = \"rk6\"\nn_sub = 1").unwrap();
+        assert_eq!((r6.method, r6.method_in_force()), (Method::Rk6, Method::Rk6));
+        assert_eq!(IntegratorConfig { scheme: Scheme::Reference, ..r6 }.method_in_force(), Method::Rk4);
+        assert!(toml::from_str::<IntegratorConfig>("method = \"rk5\"").is_err());
+    }
+
+    #[test]
+    fn rk6_is_refused_in_test2_naming_the_field() {
+        let c = IntegratorConfig { method: Method::Rk6, ..IntegratorConfig::test2_default() };
+        let e = c.validate(20e-6).unwrap_err().to_string();
+        assert!(e.contains("integrator.method") && e.contains("rk4"), "{e}");
+        assert!(c.validate_fields().is_ok(), "single-motor scenarios take it");
     }
 
     #[test]

@@ -4,7 +4,8 @@
 use crate::config::MotorConfig;
 use crate::config::positive;
 use crate::error::{EngineError, Result, config_err};
-use pmsm::{Dq, Machine, Magnetics, MechParams, rk4_step};
+use crate::integrator::Method;
+use pmsm::{Dq, Machine, Magnetics, MechParams, rk4_step, rk6_step};
 use serde::{Deserialize, Serialize};
 
 /// Open-loop run settings.
@@ -112,7 +113,8 @@ impl OpenLoopConfig {
     }
 }
 
-/// Integrates the flux-state dq model (RK4, step ≤ h) and samples every `dt_s`.
+/// Integrates the flux-state dq model (RK4, or RK6 with `integrator.method = "rk6"`, step ≤ h)
+/// and samples every `dt_s`.
 pub fn run(cfg: &OpenLoopConfig) -> Result<OpenLoopRows> {
     cfg.validate()?;
     let m = Machine::new(cfg.motor.params, MechParams::default())?;
@@ -151,7 +153,11 @@ fn integrate<M: Magnetics>(m: &Machine<M>, cfg: &OpenLoopConfig) -> Result<OpenL
         rows.push([r as f64 * cfg.dt_s, i.d, i.q, m.torque(psi)]);
         for j in 0..sub {
             let t0 = (r * sub + j) as f64 * h;
-            psi = rk4_step(&psi, t0, h, |_, p| m.flux_derivative(*p, v, w_e));
+            let f = |_: f64, p: &Dq<f64>| m.flux_derivative(*p, v, w_e);
+            psi = match cfg.integrator.method_in_force() {
+                Method::Rk4 => rk4_step(&psi, t0, h, f),
+                Method::Rk6 => rk6_step(&psi, t0, h, f),
+            };
         }
     }
     Ok(rows)

@@ -6,7 +6,7 @@
 
 use crate::config::{ControllerKind, Precision, SpeedSource, Test1Config};
 use crate::error::{EngineError, Result};
-use crate::integrator::Scheme;
+use crate::integrator::{Method, Scheme};
 use crate::metrics::{ObserverAcc, SpeedTracker, WindowAcc};
 use crate::noise::Gaussian;
 use crate::precision::{ControlLink, HostF32};
@@ -16,7 +16,7 @@ use dtc::{DriveController, DriveInputs, DriveOutput, DriveSettings, HysteresisTa
 use observer::Mras;
 use pmsm::fluxmap::FluxMap;
 use pmsm::nonideal::{NonIdealInverter, PlantEnergy, Schedule};
-use pmsm::{AlphaBeta, Dq, Machine, MachineState, Magnetics, PwmDuties, SwitchState, rk4_step};
+use pmsm::{AlphaBeta, Dq, Machine, MachineState, Magnetics, PwmDuties, SwitchState, rk4_step, rk6_step};
 use std::sync::Arc;
 
 crate::trace_row! {
@@ -635,8 +635,13 @@ impl Test1Sim {
             let v0 = m.period_voltage(v, sc);
             let theta0 = self.x.theta_mech;
             let mut local = MachineState { theta_mech: 0.0, ..self.x };
+            let rk6 = self.cfg.integrator.method_in_force() == Method::Rk6;
             for j in 0..n_sub {
-                local = m.substep_rotating(&local, v0, load, self.h);
+                local = if rk6 {
+                    m.substep_rotating_rk6(&local, v0, load, self.h)
+                } else {
+                    m.substep_rotating(&local, v0, load, self.h)
+                };
                 self.x = MachineState { theta_mech: theta0 + local.theta_mech, ..local };
                 self.after_substep(k * n_sub + j + 1);
             }
@@ -648,7 +653,9 @@ impl Test1Sim {
             match duties {
                 None => self.x = rk4_step(&self.x, t0, self.h, |_, s| m.derivative(s, v, load)),
                 Some(d) => {
-                    self.x = pwm_substep(m, &self.x, d, v_dc, j as f64 * self.h, self.h, self.ts, load)
+                    let method = self.cfg.integrator.method_in_force();
+                    self.x =
+                        pwm_substep(m, &self.x, d, v_dc, j as f64 * self.h, self.h, self.ts, load, method)
                 }
             }
             self.after_substep(n + 1);
@@ -771,7 +778,8 @@ impl Test1Sim {
 }
 
 /// One plant sub-step [τ₀, τ₀ + h] of a period with centre-aligned PWM legs: RK4 over each
-/// constant-switch-state segment of [`PwmDuties::segments`] (spec motor-control §7.4(3)).
+/// constant-switch-state segment of [`PwmDuties::segments`] (spec motor-control §7.4(3)), or RK6
+/// with `method` = [`Method::Rk6`].
 #[allow(clippy::too_many_arguments)]
 fn pwm_substep<M: Magnetics>(
     m: &Machine<M>,
@@ -782,11 +790,16 @@ fn pwm_substep<M: Magnetics>(
     h: f64,
     ts: f64,
     load: f64,
+    method: Method,
 ) -> MachineState {
     let mut x = *x;
     for seg in d.segments(ts, tau0, h) {
         let v = seg.state.voltage(v_dc);
-        x = rk4_step(&x, seg.start, seg.len, |_, s| m.derivative(s, v, load));
+        let f = |_: f64, s: &MachineState| m.derivative(s, v, load);
+        x = match method {
+            Method::Rk4 => rk4_step(&x, seg.start, seg.len, f),
+            Method::Rk6 => rk6_step(&x, seg.start, seg.len, f),
+        };
     }
     x
 }
@@ -956,7 +969,7 @@ mod tests {
         let d = PwmDuties([0.3, 0.0, 0.0]);
         let mut x = x0;
         for j in 0..4 {
-            x = pwm_substep(&m, &x, d, vdc, j as f64 * h, h, ts, 3.0);
+            x = pwm_substep(&m, &x, d, vdc, j as f64 * h, h, ts, 3.0, Method::Rk4);
         }
         let mut y = step(x0, SwitchState::V0, h);
         y = step(y, SwitchState::V0, 2e-6);
@@ -973,7 +986,7 @@ mod tests {
         let mut x = x0;
         let mut z = x0;
         for j in 0..4 {
-            x = pwm_substep(&m, &x, PwmDuties([1.0, 1.0, 0.0]), vdc, j as f64 * h, h, ts, 3.0);
+            x = pwm_substep(&m, &x, PwmDuties([1.0, 1.0, 0.0]), vdc, j as f64 * h, h, ts, 3.0, Method::Rk4);
             z = step(z, SwitchState::V2, h);
         }
         assert_eq!(x, z);

@@ -1,8 +1,8 @@
 use super::env::{EnvSettings, GymEnv, Test1Env, Test2Env};
 use super::*;
 use crate::config::load_test1;
-use pmsm::math::Real;
 use crate::test2::load_config;
+use pmsm::math::Real;
 
 fn sim1() -> Test1Sim {
     Test1Sim::new(load_test1("", &[]).unwrap()).unwrap()
@@ -243,8 +243,9 @@ fn env_metrics_setting_reaches_the_simulation() {
     let mut e = Test1Env::new(load_test1("", &[]).unwrap(), None, EnvSettings::test1()).unwrap();
     e.reset(0).unwrap();
     assert!(!e.inner().sim().metrics_enabled(), "off by default");
-    let mut v = Test2Env::new(load_config("", &[]).unwrap(), EnvSettings { metrics: true, ..EnvSettings::test2() })
-        .unwrap();
+    let mut v =
+        Test2Env::new(load_config("", &[]).unwrap(), EnvSettings { metrics: true, ..EnvSettings::test2() })
+            .unwrap();
     v.reset(0).unwrap();
     assert!(v.inner().sim().metrics_enabled());
 }

@@ -48,9 +48,11 @@ Conventions (those of gym-electric-motor where sensible):
   MPC and tree search); environments pickle (config + seed + actions, rebuilt by replay).
 
 Test 1 environments default to ``config={"control": {"controller": "dtc", "speed_source":
-"encoder"}}`` (the built-in references of the conventional DTC on the encoder); a ``config`` of
-one's own replaces that. Any config field of ``run("test1")`` / ``run("test2")`` can be passed as keyword (``control=
-{"n_sub": 2}``, ...). ``VectorEnv(id, num_envs=N)`` steps N environments in one call without the
+"encoder"}, "integrator": {"method": "rk6", "n_sub": 1}}`` (the built-in references of the
+conventional DTC on the encoder; one sixth-order Runge-Kutta step per control period, more
+accurate at the control instants than Test 1's four RK4 sub-steps and cheaper); a ``config`` of
+one's own replaces that. Any config field of ``run("test1")`` / ``run("test2")`` can be passed as keyword
+(``integrator={"n_sub": 2}``, ...). ``VectorEnv(id, num_envs=N)`` steps N environments in one call without the
 GIL, writing the results straight into numpy arrays (``threads=2`` splits them over two worker
 threads, ``threads=0`` chooses; results do not depend on it).
 """
@@ -139,8 +141,15 @@ class _Env(gym.Env):
     @staticmethod
     def _default_config() -> dict:
         # The built-in references come from the conventional DTC on the encoder (its selector is
-        # the cheapest, and the agent replaces it anyway); pass ``config`` to choose otherwise.
-        return {"control": {"controller": "dtc", "speed_source": "encoder"}}
+        # the cheapest, and the agent replaces it anyway). The plant takes one sixth-order
+        # Runge-Kutta step per control period: an agent observes at control instants only, where
+        # this is ~50 times more accurate than Test 1's four RK4 sub-steps (whose 5 us grid serves
+        # Test 1's window metrics) for 7 right-hand sides instead of 16. Pass ``config`` to
+        # choose otherwise (``{"integrator": {"method": "rk4", "n_sub": 4}}``: Test 1's bits).
+        return {
+            "control": {"controller": "dtc", "speed_source": "encoder"},
+            "integrator": {"method": "rk6", "n_sub": 1},
+        }
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
