@@ -10,6 +10,11 @@
 # Creates a throwaway venv in a temp dir (PyPI must be reachable); nothing is installed elsewhere.
 # Usage: benches/peers/gem_vs_evtraction.sh [--steps N]   (default 50000 = 1 s of simulated time)
 set -euo pipefail
+# numpy's OpenBLAS starts a worker per core that spins for about a second after import (measured:
+# a 64-environment VectorEnv on one thread ran at 1.4 M env-steps/s beside it, 2.15 M without it,
+# on this 2-core machine); neither engine calls BLAS in the loops timed here, so both sides run
+# with one BLAS thread.
+export OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1
 cd "$(dirname "$0")/../.."
 STEPS=50000
 if [ "${1:-}" = "--steps" ]; then STEPS=$2; fi
@@ -32,7 +37,7 @@ cargo build --release --quiet -p evtraction-benches --example plant_1s --example
 BIN="${CARGO_TARGET_DIR:-target}/release/examples/plant_1s"
 CL="${CARGO_TARGET_DIR:-target}/release/examples/closed_loop_1s"
 
-echo "== load average before: $(cut -d' ' -f1-3 /proc/loadavg) on $(nproc) cores"
+echo "== load average before: $(cut -d' ' -f1-3 /proc/loadavg) on $(getconf _NPROCESSORS_ONLN) cores"
 echo "== running (${STEPS} steps of 20 µs each)"
 {
   # Open-loop error against the exact solution, both engines, at every step used below.

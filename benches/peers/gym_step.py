@@ -95,6 +95,11 @@ def main() -> None:
     ap.add_argument("--vec-steps", type=int, default=2_000)
     ap.add_argument("--repeats", type=int, default=3, help="timed runs per VectorEnv figure (median)")
     a = ap.parse_args()
+    # Warm-up, untimed: on this virtual machine the first ~0.5 s of stepping after start-up runs
+    # 30-50 % slower (measured, every figure below otherwise includes it unevenly).
+    t0 = time.perf_counter()
+    while time.perf_counter() - t0 < 1.5:
+        vector_once(500, 64, 2, True, {})
     print(json.dumps(single(a.steps)), flush=True)
     print(json.dumps(single(a.steps, selector=False)), flush=True)
     for th in (1, 2):

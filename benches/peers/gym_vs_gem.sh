@@ -9,6 +9,11 @@
 # ${EVT_PYTHON:-.venv/bin/python} (build it first: maturin develop --release -m crates/py/Cargo.toml).
 # Usage: benches/peers/gym_vs_gem.sh [--steps N]   (default 20000 GEM steps, 50000 ours)
 set -euo pipefail
+# numpy's OpenBLAS starts a worker per core that spins for about a second after import (measured:
+# a 64-environment VectorEnv on one thread ran at 1.4 M env-steps/s beside it, 2.15 M without it,
+# on this 2-core machine); neither engine calls BLAS in the loops timed here, so both sides run
+# with one BLAS thread.
+export OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1
 cd "$(dirname "$0")/../.."
 GEM_STEPS=20000
 if [ "${1:-}" = "--steps" ]; then GEM_STEPS=$2; fi
