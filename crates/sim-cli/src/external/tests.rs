@@ -249,3 +249,31 @@ fn env_metrics_setting_reaches_the_simulation() {
     v.reset(0).unwrap();
     assert!(v.inner().sim().metrics_enabled());
 }
+
+/// The environments' plant step (one RK6 step per period) against Test 1's (four RK4 sub-steps)
+/// under the same external switch states, both against RK4 with 64 sub-steps: RK6 × 1 is the
+/// closer one, by far (the loop is open: the actions do not depend on the state).
+#[test]
+fn rk6_once_per_period_tracks_a_fine_plant_closer_than_rk4_four_times() {
+    let mk = |method: &str, n_sub: u32| {
+        let cfg = format!("[integrator]\nmethod = \"{method}\"\nn_sub = {n_sub}\n");
+        let mut s = Test1Sim::new(load_test1(&cfg, &[]).unwrap()).unwrap();
+        s.set_trace_off();
+        ExternalTest1::new(s)
+    };
+    let (mut six, mut four, mut fine) = (mk("rk6", 1), mk("rk4", 4), mk("rk4", 64));
+    let (mut e6, mut e4) = (0.0f64, 0.0f64);
+    for k in 0..3_000u64 {
+        let a = Action::switch([1, 3, 2, 6, 4, 5, 0][((k / 3 + k * k / 7) % 7) as usize]).unwrap();
+        for x in [&mut six, &mut four, &mut fine] {
+            x.step(Some(a)).unwrap();
+        }
+        let i = |x: &ExternalTest1| x.sim().current_dq(x.sim().plant_state().psi);
+        let f = i(&fine);
+        let err = |x: &ExternalTest1| (i(x).d - f.d).abs().max((i(x).q - f.q).abs());
+        e6 = e6.max(err(&six));
+        e4 = e4.max(err(&four));
+    }
+    println!("against RK4 x 64 over 3 000 periods: rk6 x 1 {e6:.2e} A, rk4 x 4 {e4:.2e} A");
+    assert!(e6 < 1e-9 && e6 * 10.0 < e4, "rk6 x 1 {e6:e} A, rk4 x 4 {e4:e} A");
+}
