@@ -18,7 +18,7 @@
 //! `cargo run --release -p evtraction-benches --example plant_1s -- [--steps N] [--substeps N] [--repeats N] [--fast [--rk6]] [--openloop [--rk6]]`
 #![allow(missing_docs)]
 
-use pmsm::{AlphaBeta, Machine, MachineState, MechParams, MotorParams, SwitchState, rk4_step, rk6_step};
+use pmsm::{AlphaBeta, Machine, MachineState, MechParams, MotorParams, RkMethod, SwitchState, rk4_step};
 use std::hint::black_box;
 use std::time::Instant;
 
@@ -50,7 +50,7 @@ fn run(m: &Machine, steps: u32, substeps: u32) -> MachineState {
 
 /// [`run`] as the `fast` integration scheme steps the plant: one sin/cos of θ_e per period, every
 /// RK4 stage's voltage rotated by angle addition (`Machine::substep_rotating`).
-fn run_fast(m: &Machine, steps: u32, substeps: u32, rk6: bool) -> MachineState {
+fn run_fast(m: &Machine, steps: u32, substeps: u32, method: RkMethod) -> MachineState {
     let h = TS / f64::from(substeps);
     let mut x = m.initial_state(0.0, 0.0);
     for k in 0..u64::from(steps) {
@@ -59,7 +59,7 @@ fn run_fast(m: &Machine, steps: u32, substeps: u32, rk6: bool) -> MachineState {
         let v0 = m.period_voltage(v, sc);
         let mut l = MachineState { theta_mech: 0.0, ..x };
         for _ in 0..substeps {
-            l = if rk6 { m.substep_rotating_rk6(&l, v0, 0.0, h) } else { m.substep_rotating(&l, v0, 0.0, h) };
+            l = m.substep_rotating_with(&l, v0, 0.0, h, method);
         }
         x = MachineState { theta_mech: x.theta_mech + l.theta_mech, ..l };
     }
@@ -80,7 +80,7 @@ fn arg(name: &str, default: u32) -> u32 {
 /// (−20, 80) V from zero current, 5 ms) integrated with h = 20 µs / `substeps`, worst |Δi| [A]
 /// against the exact solution (`evtraction_tests::exact_dq_current`) at every 20 µs period end.
 /// The voltage is constant in the rotor frame, so both schemes integrate the same thing here.
-fn open_loop_error(substeps: u32, rk6: bool) -> f64 {
+fn open_loop_error(substeps: u32, method: RkMethod) -> f64 {
     let motor = MotorParams::default();
     let m = Machine::new(motor, MechParams::default()).expect("Table 1 parameters are valid");
     let (w_e, v) = (motor.p() * 200.0, pmsm::Dq::new(-20.0, 80.0));
@@ -90,8 +90,7 @@ fn open_loop_error(substeps: u32, rk6: bool) -> f64 {
     for k in 0..250u32 {
         for j in 0..substeps {
             let t0 = f64::from(k) * TS + f64::from(j) * h;
-            let f = |_: f64, p: &pmsm::Dq<f64>| m.flux_derivative(*p, v, w_e);
-            psi = if rk6 { rk6_step(&psi, t0, h, f) } else { rk4_step(&psi, t0, h, f) };
+            psi = method.step(&psi, t0, h, |_, p| m.flux_derivative(*p, v, w_e));
         }
         let i = m.current_dq(psi);
         let (d, q) = evtraction_tests::exact_dq_current(&motor, w_e, v.d, v.q, f64::from(k + 1) * TS);
@@ -104,16 +103,20 @@ fn main() {
     let steps = arg("--steps", STEPS).max(1);
     let substeps = arg("--substeps", 4).max(1);
     let rk6 = std::env::args().any(|a| a == "--rk6");
-    let method = if rk6 { "rk6" } else { "rk4" };
+    let (method, name) = if rk6 { (RkMethod::Rk6, "rk6") } else { (RkMethod::Rk4, "rk4") };
     if std::env::args().any(|a| a == "--openloop") {
         println!(
-            "{{\"engine\":\"evtraction\",\"case\":\"openloop\",\"solver\":\"{method}x{substeps}\",\"max_abs_error_a\":{:e}}}",
-            open_loop_error(substeps, rk6)
+            "{{\"engine\":\"evtraction\",\"case\":\"openloop\",\"solver\":\"{name}x{substeps}\",\"max_abs_error_a\":{:e}}}",
+            open_loop_error(substeps, method)
         );
         return;
     }
     let repeats = arg("--repeats", 5).max(1);
     let fast = std::env::args().any(|a| a == "--fast");
+    if rk6 && !fast {
+        eprintln!("--rk6 takes --fast (the reference-scheme plant loop is RK4) or --openloop");
+        std::process::exit(2);
+    }
     let m =
         Machine::new(MotorParams::default(), MechParams::default()).expect("Table 1 parameters are valid");
     let mut best = f64::INFINITY;
@@ -121,7 +124,7 @@ fn main() {
     for _ in 0..repeats {
         let t = Instant::now();
         x = if fast {
-            black_box(run_fast(black_box(&m), black_box(steps), black_box(substeps), rk6))
+            black_box(run_fast(black_box(&m), black_box(steps), black_box(substeps), method))
         } else {
             black_box(run(black_box(&m), black_box(steps), black_box(substeps)))
         };
@@ -129,7 +132,7 @@ fn main() {
     }
     let o = m.outputs(&x);
     println!(
-        "{{\"engine\":\"evtraction\",\"solver\":\"{method}x{substeps}{}\",\"steps\":{steps},\"seconds\":{best:.6},\
+        "{{\"engine\":\"evtraction\",\"solver\":\"{name}x{substeps}{}\",\"steps\":{steps},\"seconds\":{best:.6},\
 \"steps_per_s\":{:.1},\"final_speed_mech\":{:.6},\"final_i_d\":{:.6},\"final_i_q\":{:.6}}}",
         if fast { "-fast" } else { "" },
         f64::from(steps) / best,

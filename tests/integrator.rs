@@ -4,6 +4,7 @@
 //! Test 1 windows and Test 2 metrics against `reference` with the spec's tolerance tables.
 
 use crate::digests::{test1_dtc_encoder, test1_paper};
+use crate::open_loop_reference::OPEN_LOOP_CASES;
 use evtraction::integrator::{IntegratorConfig, Scheme};
 use evtraction::metrics::WindowMetrics;
 use evtraction::open_loop::{OpenLoopConfig, run};
@@ -49,13 +50,7 @@ fn open_loop_currents_of_the_fast_scheme_are_within_1e_8_amp_of_the_exact_soluti
     }
     // Our own cases: n_sub = 4 up to Test 1's 400 rad/s and past it, both presets; n_sub = 2 up
     // to Test 2-HS's 68 rad/s and the CSV's 200 rad/s.
-    let cases4: [(f64, f64, f64); 5] = [
-        (0.0, 10.0, 5.0),
-        (50.0, -5.0, 30.0),
-        (400.0, -60.0, 190.0),
-        (-300.0, 40.0, -150.0),
-        (518.0, 0.0, 230.0),
-    ];
+    let cases4 = OPEN_LOOP_CASES;
     let cases2: [(f64, f64, f64); 5] = [
         (0.0, 10.0, 5.0),
         (7.0, -2.0, 12.0),
@@ -264,13 +259,7 @@ fn rk6_with_one_sub_step_per_period_is_more_accurate_than_rk4_with_four() {
     println!("CSV case: rk6 x 1 {e6:.2e} A, rk4 x 4 {e4:.2e} A");
     // GEM's default solver (scipy dopri5) reaches 8.4e-12 A on this case (benches/peers).
     assert!(e6 < 8.4e-12 && e6 < e4, "rk6 x 1 {e6:e} A, rk4 x 4 {e4:e} A");
-    for (w, vd, vq) in [
-        (0.0, 10.0, 5.0),
-        (50.0, -5.0, 30.0),
-        (400.0, -60.0, 190.0),
-        (-300.0, 40.0, -150.0),
-        (518.0, 0.0, 230.0),
-    ] {
+    for (w, vd, vq) in OPEN_LOOP_CASES {
         let cfg = |integrator| OpenLoopConfig {
             speed_mech_rad_s: w,
             vd_v: vd,
@@ -300,11 +289,8 @@ fn rk6_with_one_sub_step_per_period_is_more_accurate_than_rk4_with_four() {
                 let v0 = m.period_voltage(v, sc);
                 let mut l = MachineState { theta_mech: 0.0, ..x };
                 for _ in 0..n {
-                    l = if n == 1 {
-                        m.substep_rotating_rk6(&l, v0, 5.0, ts)
-                    } else {
-                        m.substep_rotating(&l, v0, 5.0, ts / f64::from(n))
-                    };
+                    let method = if n == 1 { pmsm::RkMethod::Rk6 } else { pmsm::RkMethod::Rk4 };
+                    l = m.substep_rotating_with(&l, v0, 5.0, ts / f64::from(n), method);
                 }
                 MachineState { theta_mech: x.theta_mech + l.theta_mech, ..l }
             };

@@ -22,16 +22,20 @@ fn matches_reference_csv_to_1e_6_amp_at_every_row() {
     assert!(worst < 1e-6, "worst current error {worst:e} A");
 }
 
+/// Our open-loop cases (Ω [rad/s], v_d [V], v_q [V]): standstill, low speed, Test 1's 400 rad/s,
+/// reverse, and past it at 518 rad/s.
+pub(crate) const OPEN_LOOP_CASES: [(f64, f64, f64); 5] = [
+    (0.0, 10.0, 5.0),
+    (50.0, -5.0, 30.0),
+    (400.0, -60.0, 190.0),
+    (-300.0, 40.0, -150.0),
+    (518.0, 0.0, 230.0),
+];
+
 #[test]
 fn matches_exact_solution_across_speeds_voltages_and_presets() {
     for motor in [MotorParams::table1_reproduce(), MotorParams::table1_stated().scaled(1.3, 0.8, 1.2, 0.9)] {
-        for (w, vd, vq) in [
-            (0.0, 10.0, 5.0),
-            (50.0, -5.0, 30.0),
-            (400.0, -60.0, 190.0),
-            (-300.0, 40.0, -150.0),
-            (518.0, 0.0, 230.0),
-        ] {
+        for (w, vd, vq) in OPEN_LOOP_CASES {
             let cfg = OpenLoopConfig {
                 motor: evtraction::config::MotorConfig::linear(motor),
                 speed_mech_rad_s: w,

@@ -7,8 +7,8 @@
 //! * [`gateway`]: the f64 free functions (sin, cos, atan, tanh, sqrt, exp, pow, … and their
 //!   four-lane forms) — the one place where a transcendental function is evaluated (spec
 //!   motor-control "Decisions", spec vehicle Decision 5: bit-exact everywhere);
-//! * [`ode`]: [`OdeState`] and the classic fixed-step RK4 (spec motor-control §1.4, spec vehicle
-//!   §7), one fixed order of operations;
+//! * [`ode`]: [`OdeState`], the classic fixed-step RK4 (spec motor-control §1.4, spec vehicle
+//!   §7) and Butcher's sixth-order RK6 ([`rk6_step`]), one fixed order of operations each;
 //! * [`validate`]: the typed [`ParamError`] and the validators [`positive`], [`non_negative`],
 //!   [`finite`], [`in_range`] (CONVENTIONS 6).
 //!
@@ -22,6 +22,6 @@ pub mod real;
 pub mod validate;
 
 pub use gateway::Kernels;
-pub use ode::{OdeState, rk4_step, rk4_step_from_k1, rk6_step};
+pub use ode::{OdeState, RkMethod, rk4_step, rk4_step_from_k1, rk6_step};
 pub use real::{PI, Real, TAU, wrap_2pi, wrap_pi};
 pub use validate::{ParamError, finite, in_range, non_negative, positive};

@@ -98,13 +98,35 @@ pub fn rk6_step<S: OdeState>(x: &S, t: f64, h: f64, mut f: impl FnMut(f64, &S) -
         .axpy(h * (11.0 / 120.0), &k7)
 }
 
+/// A fixed-step Runge–Kutta method of this module, chosen at run time.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum RkMethod {
+    /// [`rk4_step`].
+    #[default]
+    Rk4,
+    /// [`rk6_step`].
+    Rk6,
+}
+
+impl RkMethod {
+    /// One step of this method (bit for bit [`rk4_step`] or [`rk6_step`]).
+    #[inline]
+    pub fn step<S: OdeState>(self, x: &S, t: f64, h: f64, f: impl FnMut(f64, &S) -> S) -> S {
+        match self {
+            Self::Rk4 => rk4_step(x, t, h, f),
+            Self::Rk6 => rk6_step(x, t, h, f),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
     /// Butcher's tableau is of order 6 on a nonlinear, non-autonomous system (a driven pendulum
     /// with a quadrature): the global error over [0, 2] falls by ≈ 64 per halving of h, against a
-    /// reference of 2 560 steps (its own error ≈ 1e-19, below f64's resolution of the states).
+    /// reference of 2 560 steps (its truncation error ≈ 1e-19, its rounding ≈ 1e-15: below 0.1 %
+    /// of the smallest error compared).
     #[test]
     fn rk6_is_sixth_order_on_a_nonlinear_system() {
         let f = |t: f64, y: &[f64; 3]| [y[1], -libm::sin(y[0]) + 0.3 * libm::cos(t), y[0] * y[1]];
@@ -127,12 +149,15 @@ mod tests {
     }
 
     #[test]
-    fn rk6_integrates_polynomials_of_degree_6_exactly() {
-        // ẋ = 7 t⁶ (x(0) = 0): exact x = t⁷ needs order 7; t⁶ (ẋ = 6 t⁵) is exact at order 6.
-        let x = rk6_step(&0.0, 0.0, 1.0, |t, _| 6.0 * t * t * t * t * t);
-        assert!((x - 1.0).abs() < 4.0 * f64::EPSILON, "{x}");
-        let y = rk6_step(&0.0, 0.0, 1.0, |t, _| 7.0 * t * t * t * t * t * t);
-        assert!((y - 1.0).abs() > 1e-6, "order 7 would be exact too: {y}");
+    fn rk6_quadrature_is_exact_to_degree_5_and_not_6() {
+        // ẋ = (j + 1) tʲ, x(0) = 0, one step of h = 1: x(1) = 1 exactly for j ≤ 5 (Σ b c^j =
+        // 1/(j + 1), order 6); for j = 6 the weights give 7 · 31/216 ≠ 1.
+        for j in 0..=5 {
+            let x = rk6_step(&0.0, 0.0, 1.0, |t, _| f64::from(j + 1) * libm::pow(t, f64::from(j)));
+            assert!((x - 1.0).abs() < 4.0 * f64::EPSILON, "degree {j}: {x}");
+        }
+        let y = rk6_step(&0.0, 0.0, 1.0, |t, _| 7.0 * libm::pow(t, 6.0));
+        assert!((y - 7.0 * 31.0 / 216.0).abs() < 4.0 * f64::EPSILON, "degree 6: {y}");
     }
 
     #[test]

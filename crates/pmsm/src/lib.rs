@@ -40,7 +40,7 @@ pub use dc_link::{DcLinkParams, DcMeasurement};
 pub use frames::{Abc, AlphaBeta, Dq};
 pub use inverter::{InverterParams, PwmDuties, SwitchState};
 pub use math::Real;
-pub use numerics::ode::{OdeState, rk4_step, rk4_step_from_k1, rk6_step};
+pub use numerics::ode::{OdeState, RkMethod, rk4_step, rk4_step_from_k1, rk6_step};
 pub use numerics::validate::ParamError;
 pub use params::{MechParams, MotorModel, MotorParams};
 pub use plant::{

@@ -305,20 +305,22 @@ impl<M: Magnetics> Machine<M> {
         load_torque: f64,
         h: f64,
     ) -> MachineState {
-        crate::rk4_step(x, 0.0, h, |_, s| self.derivative_rotating(s, v_dq0, load_torque))
+        self.substep_rotating_with(x, v_dq0, load_torque, h, crate::RkMethod::Rk4)
     }
 
-    /// [`Self::substep_rotating`] with Butcher's sixth-order method ([`crate::rk6_step`], seven
-    /// stages) instead of RK4: the `fast` scheme's `integrator.method = "rk6"`.
+    /// [`Self::substep_rotating`] with the Runge–Kutta method `method`: RK4, or Butcher's
+    /// sixth-order method ([`crate::rk6_step`], seven stages; the `fast` scheme's
+    /// `integrator.method = "rk6"`).
     #[inline]
-    pub fn substep_rotating_rk6(
+    pub fn substep_rotating_with(
         &self,
         x: &MachineState,
         v_dq0: Dq<f64>,
         load_torque: f64,
         h: f64,
+        method: crate::RkMethod,
     ) -> MachineState {
-        crate::rk6_step(x, 0.0, h, |_, s| self.derivative_rotating(s, v_dq0, load_torque))
+        method.step(x, 0.0, h, |_, s| self.derivative_rotating(s, v_dq0, load_torque))
     }
 
     /// The held stationary-frame voltage in the rotor frame of the period start, v_dq,k [V], from the

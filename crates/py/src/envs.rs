@@ -401,8 +401,8 @@ impl EnvCore {
     /// environment built with ``metrics=True`` (off by default: cheaper steps).
     fn metrics<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let on = match &self.st {
-            EnvState::One { env, .. } => env.settings().metrics,
-            EnvState::Two { env, .. } => env.settings().metrics,
+            EnvState::One { env, .. } => env.inner().sim().metrics_enabled(),
+            EnvState::Two { env, .. } => env.inner().sim().metrics_enabled(),
         };
         if !on {
             return Err(config_error(

@@ -305,8 +305,9 @@ mod tests {
 
     #[test]
     fn a_stalled_thread_holds_up_only_its_block() {
-        // The worker's first block blocks until the caller has run every other block: the caller
-        // must take the rest of the worker's home range (else this deadlocks).
+        // The first block of the worker's home range (3..6) that any thread reaches waits until
+        // the five others have run: whichever thread holds it, the other one must take the rest
+        // of that range (stealing, when the worker holds it) for the call to end.
         let pool = Pool::new(2, 6);
         let done = AtomicU32::new(0);
         let stalled = AtomicU32::new(u32::MAX);
@@ -336,10 +337,26 @@ mod tests {
     }
 
     #[test]
-    fn a_worker_panic_reaches_the_caller_and_the_pool_goes_on() {
+    fn a_panic_on_the_caller_or_a_worker_reaches_the_caller_and_the_pool_goes_on() {
         let pool = Pool::new(2, 4);
+        // Block 1 lies in the calling thread's home range.
         let r = catch_unwind(AssertUnwindSafe(|| pool.run(&|b| assert!(b != 1, "block 1 fails"))));
         assert!(r.is_err());
+        // A block run on the worker (its home range is 2..4; the caller may take them all while
+        // the worker starts, so call until one has run there).
+        let on_worker = || std::thread::current().name().is_some_and(|n| n.starts_with("evtraction-env-"));
+        let from_worker = (0..1_000).find_map(|_| {
+            catch_unwind(AssertUnwindSafe(|| {
+                pool.run(&|_| {
+                    if on_worker() {
+                        panic!("a worker's block fails");
+                    }
+                })
+            }))
+            .err()
+        });
+        let p = from_worker.expect("no block ran on the worker in 1 000 calls");
+        assert_eq!(p.downcast_ref::<&str>(), Some(&"a worker's block fails"));
         let n = AtomicU32::new(0);
         pool.run(&|_| {
             n.fetch_add(1, Ordering::Relaxed);

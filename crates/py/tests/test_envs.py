@@ -206,6 +206,29 @@ def test_builtin_selector_off_gives_the_same_episode(env_id, kw):
     assert np.array_equal(run(True), run(False))
 
 
+@pytest.mark.parametrize("env_id", IDS[:2])
+def test_test1_environments_take_one_rk6_step_per_period_by_default(env_id):
+    def run(**kw):
+        e = gym.make(env_id, **kw).unwrapped
+        e.action_space.seed(7)
+        out = [e.reset(seed=2)[0]]
+        for _ in range(80):
+            out.append(e.step(e.action_space.sample())[0])
+        return np.concatenate(out), e.raw()
+
+    (default, raw), (rk6, raw6) = run(), run(integrator={"method": "rk6", "n_sub": 1})
+    _, raw4 = run(integrator={"method": "rk4", "n_sub": 4})
+    assert np.array_equal(default, rk6) and raw == raw6
+    # The two plant steps differ in the last digits (float32 observations may not show it) and
+    # agree closely over the same actions (open loop: the agent acts).
+    d = [abs(raw[n] - raw4[n]) for n in ("i_d_a", "i_q_a")]
+    assert 0 < max(d) < 1e-6, d
+    # RK6 is refused with a non-ideal inverter, naming the field; RK4 takes it.
+    with pytest.raises(ev.ConfigError, match="integrator.method"):
+        gym.make(env_id, inverter={"dead_time_s": 1e-6})
+    gym.make(env_id, inverter={"dead_time_s": 1e-6}, integrator={"method": "rk4", "n_sub": 4})
+
+
 @pytest.mark.parametrize("env_id,kw", VARIANTS, ids=VARIANT_IDS)
 def test_metrics_are_off_by_default_and_change_nothing_when_on(env_id, kw):
     def run(metrics):

@@ -619,6 +619,15 @@ impl Test1Config {
                 "is not combined with the dead time and device drops yet; set those to 0",
             ));
         }
+        if self.integrator.method_in_force() == crate::integrator::Method::Rk6
+            && (self.inverter.dc_link.is_some() || !self.inverter.is_ideal())
+        {
+            return Err(config_err(
+                "integrator.method",
+                "\"rk6\" runs with the ideal inverter only (the DC link, the dead time and the device \
+                 drops integrate with RK4): use method = \"rk4\" (with n_sub = 4, Test 1's default)",
+            ));
+        }
         if self.inverter.dead_time_s >= 0.5 * self.control.control_period_s {
             return Err(config_err(
                 "inverter.dead_time_s",

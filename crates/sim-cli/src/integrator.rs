@@ -51,11 +51,20 @@ pub enum Method {
     /// Butcher's sixth-order method (seven stages, `numerics::rk6_step`): one sub-step per
     /// period is more accurate than four of RK4 at under half the right-hand sides. Test 1 and
     /// the open loop: the periods of a held switch state and the PWM periods (one step per
-    /// piece between switching instants); the non-ideal inverter and the DC link keep RK4.
+    /// piece between switching instants); refused with the non-ideal inverter and the DC link,
+    /// whose plants are RK4's.
     Rk6,
 }
 
 impl Method {
+    /// The integrator itself.
+    pub fn rk(self) -> numerics::RkMethod {
+        match self {
+            Self::Rk4 => numerics::RkMethod::Rk4,
+            Self::Rk6 => numerics::RkMethod::Rk6,
+        }
+    }
+
     /// Name as written in TOML.
     pub fn name(self) -> &'static str {
         match self {
@@ -74,7 +83,8 @@ pub const MAX_VEHICLE_STEP_S: f64 = 1e-4;
 pub struct IntegratorConfig {
     /// `fast` (default) or `reference` (module docs).
     pub scheme: Scheme,
-    /// `fast` scheme: RK4 sub-steps of the machines per control period. Default 4 in Test 1 and in
+    /// `fast` scheme: sub-steps of the machines per control period, each one step of `method`
+    /// (RK4 by default). Default 4 in Test 1 and in
     /// the open loop (h = 5 µs at 20 µs, as `reference`: the angle-addition plant stays within
     /// 1e-8 A of a converged solution up to Ω = 400 rad/s, where 3 sub-steps reach 1.02e-8 A),
     /// 2 in Test 2 (h = 10 µs: open-loop current error 6.7e-10 A on the reference CSV case,
@@ -108,7 +118,8 @@ impl IntegratorConfig {
         Self { n_sub: 2, ..Self::default() }
     }
 
-    /// RK4 sub-steps per control period in force: `n_sub` (`fast`) or `control_n_sub` (`reference`).
+    /// Machine sub-steps per control period in force: `n_sub` (`fast`, each of `method`) or
+    /// `control_n_sub` (`reference`, RK4).
     pub fn substeps(&self, control_n_sub: u32) -> u32 {
         match self.scheme {
             Scheme::Fast => self.n_sub,
@@ -192,6 +203,20 @@ mod tests {
         assert_eq!((r6.method, r6.method_in_force()), (Method::Rk6, Method::Rk6));
         assert_eq!(IntegratorConfig { scheme: Scheme::Reference, ..r6 }.method_in_force(), Method::Rk4);
         assert!(toml::from_str::<IntegratorConfig>("method = \"rk5\"").is_err());
+    }
+
+    #[test]
+    fn rk6_is_refused_with_the_non_ideal_inverter_and_the_dc_link_in_test1() {
+        let sim = |toml: &str| {
+            crate::config::load_test1(toml, &[]).and_then(crate::test1::Test1Sim::new).map(|_| ())
+        };
+        let rk6 = "[integrator]\nmethod = \"rk6\"\nn_sub = 1\n";
+        assert!(sim(rk6).is_ok());
+        for extra in ["[inverter]\ndead_time_s = 1e-6\n", "[inverter.dc_link]\ncapacitance_f = 1e-3\n"] {
+            let e = sim(&format!("{rk6}{extra}")).unwrap_err().to_string();
+            assert!(e.contains("integrator.method") && e.contains("rk4"), "{extra}: {e}");
+            assert!(sim(extra).is_ok(), "{extra} with RK4");
+        }
     }
 
     #[test]

@@ -4,8 +4,7 @@
 use crate::config::MotorConfig;
 use crate::config::positive;
 use crate::error::{EngineError, Result, config_err};
-use crate::integrator::Method;
-use pmsm::{Dq, Machine, Magnetics, MechParams, rk4_step, rk6_step};
+use pmsm::{Dq, Machine, Magnetics, MechParams};
 use serde::{Deserialize, Serialize};
 
 /// Open-loop run settings.
@@ -135,6 +134,7 @@ fn integrate<M: Magnetics>(m: &Machine<M>, cfg: &OpenLoopConfig) -> Result<OpenL
     };
     let sub = ((cfg.dt_s / h_max) - 1e-9).ceil().max(1.0) as u64;
     let h = cfg.dt_s / sub as f64;
+    let method = cfg.integrator.method_in_force().rk();
     let mut psi = m.flux_dq(Dq::new(0.0, 0.0));
     let mut rows = Vec::with_capacity(n_rows as usize);
     let i_limit = 20.0 * cfg.motor.i_max_a;
@@ -153,11 +153,7 @@ fn integrate<M: Magnetics>(m: &Machine<M>, cfg: &OpenLoopConfig) -> Result<OpenL
         rows.push([r as f64 * cfg.dt_s, i.d, i.q, m.torque(psi)]);
         for j in 0..sub {
             let t0 = (r * sub + j) as f64 * h;
-            let f = |_: f64, p: &Dq<f64>| m.flux_derivative(*p, v, w_e);
-            psi = match cfg.integrator.method_in_force() {
-                Method::Rk4 => rk4_step(&psi, t0, h, f),
-                Method::Rk6 => rk6_step(&psi, t0, h, f),
-            };
+            psi = method.step(&psi, t0, h, |_, p| m.flux_derivative(*p, v, w_e));
         }
     }
     Ok(rows)

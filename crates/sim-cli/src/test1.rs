@@ -1,7 +1,8 @@
 //! Test 1: one motor on the bench, closed speed loop (spec motor-control §8.1).
 //!
 //! One control step follows spec §3.7: sample i(k) → estimator with v(k−1) → speed loop every
-//! N_ω → MTPA → selector → S(k) held over [k, k+1] while the plant takes N_sub RK4 sub-steps.
+//! N_ω → MTPA → selector → S(k) held over [k, k+1] while the plant takes N_sub RK4 sub-steps
+//! (or RK6 ones, `integrator.method`).
 //! Metrics are taken on the sub-step grid (§8.2); the trace is sampled at control instants.
 
 use crate::config::{ControllerKind, Precision, SpeedSource, Test1Config};
@@ -16,7 +17,7 @@ use dtc::{DriveController, DriveInputs, DriveOutput, DriveSettings, HysteresisTa
 use observer::Mras;
 use pmsm::fluxmap::FluxMap;
 use pmsm::nonideal::{NonIdealInverter, PlantEnergy, Schedule};
-use pmsm::{AlphaBeta, Dq, Machine, MachineState, Magnetics, PwmDuties, SwitchState, rk4_step, rk6_step};
+use pmsm::{AlphaBeta, Dq, Machine, MachineState, Magnetics, PwmDuties, SwitchState, rk4_step};
 use std::sync::Arc;
 
 crate::trace_row! {
@@ -474,7 +475,9 @@ impl Test1Sim {
 
     /// Second half of a control step: applies the controller's decision, or `action` in its
     /// place ([`crate::external`]), records the trace row and integrates the plant over [k, k+1].
+    /// `p` must come from the latest [`Self::control`] (whose decision is `last_out`).
     pub(crate) fn actuate(&mut self, p: &Pending, action: Option<crate::external::Action>) -> Result<()> {
+        debug_assert_eq!(p.k, self.k, "a pending half-step of another period");
         let Pending { k, t, o, speed_ref, est_speed, est_theta, sc, i_meas } = *p;
         let chosen = crate::external::chosen_switch(action, self.last_out.switch);
         // The controller's memory of S(k) follows what is applied in place of its decision: the
@@ -555,11 +558,11 @@ impl Test1Sim {
         }
         // Leg changes at this control instant count in the window that contains it; a PWM leg with
         // 0 < d < 1 changes twice per period.
-        let changes = match duties {
-            Some(d) => d.leg_changes() as u64,
-            None => self.s_prev.leg_changes(s_now) as u64,
-        };
         if self.metrics_on {
+            let changes = match duties {
+                Some(d) => d.leg_changes() as u64,
+                None => self.s_prev.leg_changes(s_now) as u64,
+            };
             for w in [&mut self.pre, &mut self.post] {
                 if w.contains(t) {
                     w.leg_changes += changes;
@@ -575,7 +578,8 @@ impl Test1Sim {
         } else {
             v
         };
-        // Plant: N_sub RK4 sub-steps with the voltage held (ZOH), load sampled per sub-step.
+        // Plant: N_sub sub-steps (RK4, or RK6 in `fast`) with the voltage held (ZOH), load sampled
+        // per sub-step.
         let plan = Period { k, s_now, v, duties, sc, load, v_dc };
         match self.flux_map.clone() {
             Some(map) => {
@@ -635,13 +639,9 @@ impl Test1Sim {
             let v0 = m.period_voltage(v, sc);
             let theta0 = self.x.theta_mech;
             let mut local = MachineState { theta_mech: 0.0, ..self.x };
-            let rk6 = self.cfg.integrator.method_in_force() == Method::Rk6;
+            let method = self.cfg.integrator.method_in_force().rk();
             for j in 0..n_sub {
-                local = if rk6 {
-                    m.substep_rotating_rk6(&local, v0, load, self.h)
-                } else {
-                    m.substep_rotating(&local, v0, load, self.h)
-                };
+                local = m.substep_rotating_with(&local, v0, load, self.h, method);
                 self.x = MachineState { theta_mech: theta0 + local.theta_mech, ..local };
                 self.after_substep(k * n_sub + j + 1);
             }
@@ -795,11 +795,7 @@ fn pwm_substep<M: Magnetics>(
     let mut x = *x;
     for seg in d.segments(ts, tau0, h) {
         let v = seg.state.voltage(v_dc);
-        let f = |_: f64, s: &MachineState| m.derivative(s, v, load);
-        x = match method {
-            Method::Rk4 => rk4_step(&x, seg.start, seg.len, f),
-            Method::Rk6 => rk6_step(&x, seg.start, seg.len, f),
-        };
+        x = method.rk().step(&x, seg.start, seg.len, |_, s| m.derivative(s, v, load));
     }
     x
 }

@@ -293,7 +293,7 @@ impl ExternalTest1 {
         self.observe()?;
         self.log.push(Event::Act(action));
         self.observe_logged = false;
-        // The pending half-step is read in place (not moved out: a copy per step).
+        // The pending half-step is lent, not moved out of its Option (moving it cost a memcpy).
         let r = self.sim.actuate(self.pending.as_ref().expect("observed above"), action);
         self.pending = None;
         r

@@ -25,7 +25,7 @@ switching layer and can read the references T*, ψ* they make (entries ``torque_
 (its decision is replaced anyway): the same episode at a lower cost. The scenario metrics of
 ``run("test1")`` / ``run("test2")`` (windows, speed tracker, observer errors) are not accumulated
 unless ``metrics=True`` (then ``env.unwrapped.metrics()`` returns them; the steps are the same
-bits either way, about 9 % cheaper without). ``env.unwrapped.raw()`` gives the unnormalised observation in SI
+bits either way, with 9.5 % fewer instructions without). ``env.unwrapped.raw()`` gives the unnormalised observation in SI
 units (true and estimated flux and torque, the sector, the built-in decision, ...).
 
 Conventions (those of gym-electric-motor where sensible):
@@ -51,7 +51,9 @@ Test 1 environments default to ``config={"control": {"controller": "dtc", "speed
 "encoder"}, "integrator": {"method": "rk6", "n_sub": 1}}`` (the built-in references of the
 conventional DTC on the encoder; one sixth-order Runge-Kutta step per control period, more
 accurate at the control instants than Test 1's four RK4 sub-steps and cheaper); a ``config`` of
-one's own replaces that. Any config field of ``run("test1")`` / ``run("test2")`` can be passed as keyword
+one's own replaces that whole dict (and then runs the engine's defaults where it is silent: for
+Test 1, the DTNC with the MRAS and four RK4 sub-steps), while keywords change single fields of it
+(``integrator={"method": "rk4", "n_sub": 4}``: Test 1's plant step). Any config field of ``run("test1")`` / ``run("test2")`` can be passed as keyword
 (``integrator={"n_sub": 2}``, ...). ``VectorEnv(id, num_envs=N)`` steps N environments in one call without the
 GIL, writing the results straight into numpy arrays (``threads=2`` splits them over two worker
 threads, ``threads=0`` chooses; results do not depend on it).
@@ -109,9 +111,11 @@ class _Env(gym.Env):
     def __init__(self, config=None, *, render_mode: str | None = None, **kwargs: Any):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or 'rgb_array' (got {render_mode!r})")
-        self._init = (config, render_mode, dict(kwargs))
         if config is None:
             config = self._default_config()
+        # The effective config is pickled, so that a pickle replays under the config it was made
+        # with even if the defaults change.
+        self._init = (config, render_mode, dict(kwargs))
         kwargs = dict(kwargs)
         self._kind = self._kind_of(kwargs)
         settings, overrides = _split(kwargs)
@@ -143,9 +147,10 @@ class _Env(gym.Env):
         # The built-in references come from the conventional DTC on the encoder (its selector is
         # the cheapest, and the agent replaces it anyway). The plant takes one sixth-order
         # Runge-Kutta step per control period: an agent observes at control instants only, where
-        # this is ~50 times more accurate than Test 1's four RK4 sub-steps (whose 5 us grid serves
-        # Test 1's window metrics) for 7 right-hand sides instead of 16. Pass ``config`` to
-        # choose otherwise (``{"integrator": {"method": "rk4", "n_sub": 4}}``: Test 1's bits).
+        # this is 14-120 times more accurate than Test 1's four RK4 sub-steps (60 times on the
+        # reference case; Test 1 keeps them for its window metrics on their 5 us grid) for 7
+        # right-hand sides instead of 16. The keyword ``integrator={"method": "rk4", "n_sub": 4}``
+        # gives Test 1's plant step; a ``config`` of one's own replaces this whole dict.
         return {
             "control": {"controller": "dtc", "speed_source": "encoder"},
             "integrator": {"method": "rk6", "n_sub": 1},
