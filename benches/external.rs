@@ -44,12 +44,7 @@ fn snapshots(c: &mut Criterion) {
 }
 
 fn env_step(c: &mut Criterion) {
-    let mut cfg = test1_cfg();
-    cfg.control.controller = evtraction::config::ControllerKind::Dtc;
-    cfg.control.speed_source = evtraction::config::SpeedSource::Encoder;
-    // The environments' default plant step (`evtraction_rs.envs`): one RK6 step per period.
-    cfg.integrator.method = evtraction::integrator::Method::Rk6;
-    cfg.integrator.n_sub = 1;
+    let cfg = evtraction_benches::env_test1_config();
     let mut e = Test1Env::new(cfg, None, EnvSettings::test1()).expect("valid");
     e.reset(0).expect("resets");
     let mut k = 0u8;

@@ -12,12 +12,7 @@ use evtraction::external::env::{EnvSettings, GymEnv, Test1Env};
 
 /// `n` environment steps with the actions 1, 2, …, 7, 0, 1, … (reset at episode ends).
 fn env_loop(n: u64) -> f64 {
-    let mut cfg = evtraction::config::Test1Config::default();
-    cfg.control.controller = evtraction::config::ControllerKind::Dtc;
-    cfg.control.speed_source = evtraction::config::SpeedSource::Encoder;
-    // The environments' default plant step (`evtraction_rs.envs`): one RK6 step per period.
-    cfg.integrator.method = evtraction::integrator::Method::Rk6;
-    cfg.integrator.n_sub = 1;
+    let cfg = evtraction_benches::env_test1_config();
     let mut e = Test1Env::new(cfg, None, EnvSettings::test1()).expect("the configuration is valid");
     e.reset(0).expect("resets");
     let (mut sum, mut obs) = (0.0, [0f32; Test1Env::OBS_LEN]);
