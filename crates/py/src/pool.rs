@@ -342,20 +342,22 @@ mod tests {
         // Block 1 lies in the calling thread's home range.
         let r = catch_unwind(AssertUnwindSafe(|| pool.run(&|b| assert!(b != 1, "block 1 fails"))));
         assert!(r.is_err());
-        // A block run on the worker (its home range is 2..4; the caller may take them all while
-        // the worker starts, so call until one has run there).
+        // A block run on the worker (its home range is 2..4). The caller's blocks sleep, which
+        // leaves the worker time (and, on one core, the CPU) to claim its own; still, call until
+        // one has run there.
         let on_worker = || std::thread::current().name().is_some_and(|n| n.starts_with("evtraction-env-"));
-        let from_worker = (0..1_000).find_map(|_| {
+        let from_worker = (0..200).find_map(|_| {
             catch_unwind(AssertUnwindSafe(|| {
                 pool.run(&|_| {
                     if on_worker() {
                         panic!("a worker's block fails");
                     }
+                    std::thread::sleep(Duration::from_millis(1));
                 })
             }))
             .err()
         });
-        let p = from_worker.expect("no block ran on the worker in 1 000 calls");
+        let p = from_worker.expect("no block ran on the worker in 200 calls");
         assert_eq!(p.downcast_ref::<&str>(), Some(&"a worker's block fails"));
         let n = AtomicU32::new(0);
         pool.run(&|_| {
