@@ -10,7 +10,7 @@ use evtraction::metrics::WindowMetrics;
 use evtraction::open_loop::{OpenLoopConfig, run};
 use evtraction::test1;
 use evtraction_tests::{exact_dq_current, read_csv, reference_dir};
-use pmsm::{AlphaBeta, Machine, MachineState, MechParams, MotorParams, SwitchState, rk4_step};
+use pmsm::{AlphaBeta, Machine, MachineState, MechParams, MotorParams, RkMethod, SwitchState, rk4_step};
 
 /// Worst |i − i_exact| [A] of an open-loop run.
 fn open_loop_error(cfg: &OpenLoopConfig) -> f64 {
@@ -103,13 +103,7 @@ fn angle_addition_plant_with_held_stationary_voltage_is_within_1e_8_amp_of_a_con
                 SwitchState::V0,
             ][(seed >> 33) as usize % 7];
             let v: AlphaBeta<f64> = s.voltage(400.0);
-            let (_, sc) = m.outputs_and_angle(&fast);
-            let v0 = m.period_voltage(v, sc);
-            let mut local = MachineState { theta_mech: 0.0, ..fast };
-            for _ in 0..4 {
-                local = m.substep_rotating(&local, v0, 5.0, ts / 4.0);
-            }
-            fast = MachineState { theta_mech: fast.theta_mech + local.theta_mech, ..local };
+            fast = fast_period(&m, &fast, v, 5.0, ts, 4, RkMethod::Rk4);
             let h = ts / 256.0;
             for _ in 0..256 {
                 fine = rk4_step(&fine, 0.0, h, |_, x| m.derivative(x, v, 5.0));
@@ -120,6 +114,27 @@ fn angle_addition_plant_with_held_stationary_voltage_is_within_1e_8_amp_of_a_con
         println!("angle addition Ω0 = {w0}: {worst:.2e} A");
         assert!(worst < 1e-8, "Ω0 = {w0}: {worst:e} A");
     }
+}
+
+/// One control period of `ts` [s] of the `fast` scheme's plant with the stationary-frame voltage
+/// `v` [V] held and the load torque `load` [N·m]: one sin/cos of θ_e,k, `n` sub-steps of
+/// `method` with every stage's voltage rotated by angle addition (as `Test1Sim` integrates it).
+fn fast_period(
+    m: &Machine,
+    x: &MachineState,
+    v: AlphaBeta<f64>,
+    load: f64,
+    ts: f64,
+    n: u32,
+    method: RkMethod,
+) -> MachineState {
+    let (_, sc) = m.outputs_and_angle(x);
+    let v0 = m.period_voltage(v, sc);
+    let mut l = MachineState { theta_mech: 0.0, ..*x };
+    for _ in 0..n {
+        l = m.substep_rotating_with(&l, v0, load, ts / f64::from(n), method);
+    }
+    MachineState { theta_mech: x.theta_mech + l.theta_mech, ..l }
 }
 
 /// Spec motor-control Decision "Plant integration (v1.2)": Test 1 window tolerances.
@@ -284,18 +299,8 @@ fn rk6_with_one_sub_step_per_period_is_more_accurate_than_rk4_with_four() {
             seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
             let s = SwitchState::ACTIVE[(seed >> 33) as usize % 6];
             let v: AlphaBeta<f64> = s.voltage(400.0);
-            let period = |x: MachineState, n: u32| {
-                let (_, sc) = m.outputs_and_angle(&x);
-                let v0 = m.period_voltage(v, sc);
-                let mut l = MachineState { theta_mech: 0.0, ..x };
-                for _ in 0..n {
-                    let method = if n == 1 { pmsm::RkMethod::Rk6 } else { pmsm::RkMethod::Rk4 };
-                    l = m.substep_rotating_with(&l, v0, 5.0, ts / f64::from(n), method);
-                }
-                MachineState { theta_mech: x.theta_mech + l.theta_mech, ..l }
-            };
-            six = period(six, 1);
-            four = period(four, 4);
+            six = fast_period(&m, &six, v, 5.0, ts, 1, RkMethod::Rk6);
+            four = fast_period(&m, &four, v, 5.0, ts, 4, RkMethod::Rk4);
             let h = ts / 256.0;
             for _ in 0..256 {
                 fine = rk4_step(&fine, 0.0, h, |_, x| m.derivative(x, v, 5.0));

@@ -7,7 +7,7 @@
 
 use crate::config::{ControllerKind, Precision, SpeedSource, Test1Config};
 use crate::error::{EngineError, Result};
-use crate::integrator::{Method, Scheme};
+use crate::integrator::Scheme;
 use crate::metrics::{ObserverAcc, SpeedTracker, WindowAcc};
 use crate::noise::Gaussian;
 use crate::precision::{ControlLink, HostF32};
@@ -653,7 +653,7 @@ impl Test1Sim {
             match duties {
                 None => self.x = rk4_step(&self.x, t0, self.h, |_, s| m.derivative(s, v, load)),
                 Some(d) => {
-                    let method = self.cfg.integrator.method_in_force();
+                    let method = self.cfg.integrator.method_in_force().rk();
                     self.x =
                         pwm_substep(m, &self.x, d, v_dc, j as f64 * self.h, self.h, self.ts, load, method)
                 }
@@ -779,7 +779,7 @@ impl Test1Sim {
 
 /// One plant sub-step [τ₀, τ₀ + h] of a period with centre-aligned PWM legs: RK4 over each
 /// constant-switch-state segment of [`PwmDuties::segments`] (spec motor-control §7.4(3)), or RK6
-/// with `method` = [`Method::Rk6`].
+/// with `method` = [`pmsm::RkMethod::Rk6`].
 #[allow(clippy::too_many_arguments)]
 fn pwm_substep<M: Magnetics>(
     m: &Machine<M>,
@@ -790,12 +790,12 @@ fn pwm_substep<M: Magnetics>(
     h: f64,
     ts: f64,
     load: f64,
-    method: Method,
+    method: pmsm::RkMethod,
 ) -> MachineState {
     let mut x = *x;
     for seg in d.segments(ts, tau0, h) {
         let v = seg.state.voltage(v_dc);
-        x = method.rk().step(&x, seg.start, seg.len, |_, s| m.derivative(s, v, load));
+        x = method.step(&x, seg.start, seg.len, |_, s| m.derivative(s, v, load));
     }
     x
 }
@@ -965,7 +965,7 @@ mod tests {
         let d = PwmDuties([0.3, 0.0, 0.0]);
         let mut x = x0;
         for j in 0..4 {
-            x = pwm_substep(&m, &x, d, vdc, j as f64 * h, h, ts, 3.0, Method::Rk4);
+            x = pwm_substep(&m, &x, d, vdc, j as f64 * h, h, ts, 3.0, pmsm::RkMethod::Rk4);
         }
         let mut y = step(x0, SwitchState::V0, h);
         y = step(y, SwitchState::V0, 2e-6);
@@ -982,7 +982,17 @@ mod tests {
         let mut x = x0;
         let mut z = x0;
         for j in 0..4 {
-            x = pwm_substep(&m, &x, PwmDuties([1.0, 1.0, 0.0]), vdc, j as f64 * h, h, ts, 3.0, Method::Rk4);
+            x = pwm_substep(
+                &m,
+                &x,
+                PwmDuties([1.0, 1.0, 0.0]),
+                vdc,
+                j as f64 * h,
+                h,
+                ts,
+                3.0,
+                pmsm::RkMethod::Rk4,
+            );
             z = step(z, SwitchState::V2, h);
         }
         assert_eq!(x, z);
