@@ -400,21 +400,21 @@ impl EnvCore {
     /// Metrics of the episode so far (those of ``run("test1")`` / ``run("test2")``); only for an
     /// environment built with ``metrics=True`` (off by default: cheaper steps).
     fn metrics<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let on = match &self.st {
-            EnvState::One { env, .. } => env.inner().sim().metrics_enabled(),
-            EnvState::Two { env, .. } => env.inner().sim().metrics_enabled(),
+        let v = match &self.st {
+            EnvState::One { env, .. } => {
+                env.inner().sim().metrics_enabled().then(|| serde_json::to_value(env.inner().sim().metrics()))
+            }
+            EnvState::Two { env, .. } => {
+                env.inner().sim().metrics_enabled().then(|| serde_json::to_value(env.inner().sim().metrics()))
+            }
         };
-        if !on {
+        let Some(v) = v else {
             return Err(config_error(
                 py,
                 Some("metrics"),
                 "this environment does not accumulate the scenario metrics: build it with metrics=True"
                     .into(),
             ));
-        }
-        let v = match &self.st {
-            EnvState::One { env, .. } => serde_json::to_value(env.inner().sim().metrics()),
-            EnvState::Two { env, .. } => serde_json::to_value(env.inner().sim().metrics()),
         };
         crate::convert::json_to_py(py, &v.expect("metrics serialise"))
     }
