@@ -45,5 +45,5 @@ pub use numerics::validate::ParamError;
 pub use params::{MechParams, MotorModel, MotorParams};
 pub use plant::{
     LinearMagnetics, Machine, MachineOutputs, MachineState, Magnetics, SMALL_ANGLE_MAX_RAD, rotate_back,
-    small_sin_cos,
+    rotate_back_lanes, small_sin_cos,
 };

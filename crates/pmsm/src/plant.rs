@@ -357,6 +357,34 @@ pub fn small_sin_cos(phi: f64) -> (f64, f64) {
     (s, c)
 }
 
+/// [`rotate_back`] of every lane: lane i = `rotate_back(x[i], phi[i])`, bit for bit. The
+/// polynomials of [`small_sin_cos`] run on every lane without a branch (so that machines stepped
+/// side by side share one pass of independent arithmetic); a lane with |φ| above
+/// [`SMALL_ANGLE_MAX_RAD`] is then redone by the scalar function.
+#[inline(always)]
+pub fn rotate_back_lanes<const N: usize>(x: &[Dq<f64>; N], phi: &[f64; N]) -> [Dq<f64>; N] {
+    let mut out = [Dq::new(0.0, 0.0); N];
+    let mut any_large = false;
+    for i in 0..N {
+        let p = phi[i];
+        any_large |= p.abs() > SMALL_ANGLE_MAX_RAD;
+        let z = p * p;
+        let s = p * (1.0 - z * (1.0 / 6.0 - z * (1.0 / 120.0 - z * (1.0 / 5040.0 - z * (1.0 / 362_880.0)))));
+        let c = 1.0
+            - z * (0.5
+                - z * (1.0 / 24.0 - z * (1.0 / 720.0 - z * (1.0 / 40_320.0 - z * (1.0 / 3_628_800.0)))));
+        out[i] = Dq::new(x[i].d * c + x[i].q * s, -x[i].d * s + x[i].q * c);
+    }
+    if any_large {
+        for i in 0..N {
+            if phi[i].abs() > SMALL_ANGLE_MAX_RAD {
+                out[i] = rotate_back(x[i], phi[i]);
+            }
+        }
+    }
+    out
+}
+
 /// Sampled outputs of one machine.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct MachineOutputs {
@@ -411,6 +439,24 @@ mod tests {
         let dw = (w(1.0) - w(-1.0)) / (2.0 * dt);
         let rhs = m.dc_link_power_w(v, i) - m.copper_loss_w(i) - m.torque(x.psi) * x.speed_mech;
         assert!((dw - rhs).abs() < 1e-6 * rhs.abs().max(1.0), "{dw} vs {rhs}");
+    }
+
+    #[test]
+    fn rotate_back_lanes_is_rotate_back_in_every_lane() {
+        // Small angles of both signs, the polynomial limit, just beyond it, and large angles.
+        let lim = SMALL_ANGLE_MAX_RAD;
+        let next = f64::from_bits(lim.to_bits() + 1);
+        let phis = [0.0, -0.0, 1e-9, -3e-3, 0.0241, -0.09, lim, -lim, next, -next, 0.5, -2.9, 7.0, 1e-300];
+        for w in phis.windows(4) {
+            let phi = [w[0], w[1], w[2], w[3]];
+            let x = [Dq::new(1.3, -40.0), Dq::new(-220.0, 7.5), Dq::new(0.0, 1.0), Dq::new(5e-3, 3e2)];
+            let lanes = rotate_back_lanes(&x, &phi);
+            for i in 0..4 {
+                let one = rotate_back(x[i], phi[i]);
+                assert_eq!(lanes[i].d.to_bits(), one.d.to_bits(), "φ = {}", phi[i]);
+                assert_eq!(lanes[i].q.to_bits(), one.q.to_bits(), "φ = {}", phi[i]);
+            }
+        }
     }
 
     #[test]

@@ -53,6 +53,36 @@ impl OdeState for Local {
     }
 }
 
+/// The four machines' [`Local`] states side by side (lane i = machine i) for
+/// [`motors_period`]: one RK4 stage of all four is one pass of independent arithmetic, which
+/// the processor overlaps (and LLVM vectorises), where four machines stepped one after the other
+/// are four long dependency chains in turn. Every lane does the operations of [`Local`] in the
+/// same order, so each machine's bits are those of its own step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct Local4 {
+    psi_d: [f64; 4],
+    psi_q: [f64; 4],
+    dtheta: [f64; 4],
+    elec: [f64; 4],
+    copper: [f64; 4],
+    torque_int: [f64; 4],
+}
+
+impl OdeState for Local4 {
+    #[inline(always)]
+    fn axpy(&self, k: f64, d: &Self) -> Self {
+        let lane = |x: &[f64; 4], y: &[f64; 4]| -> [f64; 4] { core::array::from_fn(|i| x[i] + k * y[i]) };
+        Self {
+            psi_d: lane(&self.psi_d, &d.psi_d),
+            psi_q: lane(&self.psi_q, &d.psi_q),
+            dtheta: lane(&self.dtheta, &d.dtheta),
+            elec: lane(&self.elec, &d.elec),
+            copper: lane(&self.copper, &d.copper),
+            torque_int: lane(&self.torque_int, &d.torque_int),
+        }
+    }
+}
+
 /// The multirate window in progress: plain data (cloned with the simulation).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub(super) struct Window {
@@ -116,15 +146,59 @@ pub(super) fn motors_period(
     n_sub: u32,
     h: f64,
 ) {
-    for i in 0..4 {
-        let v0 = m.period_voltage(v_side[i / 2], sc[i]);
-        let mut l = Local { psi: motors[i].psi, ..Local::default() };
-        for j in 0..n_sub {
-            l = machine_step(m, p, w, i, v0, tau0, &l, j as f64 * h, h);
-        }
-        close_machine(&mut motors[i], w, i, &l);
+    let v0: [Dq<f64>; 4] = core::array::from_fn(|i| m.period_voltage(v_side[i / 2], sc[i]));
+    let mut l = Local4 {
+        psi_d: core::array::from_fn(|i| motors[i].psi.d),
+        psi_q: core::array::from_fn(|i| motors[i].psi.q),
+        ..Local4::default()
+    };
+    let pp = m.motor.p();
+    for j in 0..n_sub {
+        let f = |t: f64, s: &Local4| local_derivative4(m, p, w, tau0 + t, s, &v0, pp);
+        l = pmsm::rk4_step(&l, j as f64 * h, h, f);
+    }
+    for (i, x) in motors.iter_mut().enumerate() {
+        let li = Local {
+            psi: Dq::new(l.psi_d[i], l.psi_q[i]),
+            dtheta: l.dtheta[i],
+            elec: l.elec[i],
+            copper: l.copper[i],
+            torque_int: l.torque_int[i],
+        };
+        close_machine(x, w, i, &li);
     }
     w.periods += 1;
+}
+
+/// [`local_derivative`] of the four machines at once (lane i = machine i at `tau` [s] after the
+/// window start, its rotor-frame voltage `v0[i]` of the sample angle rotated back by p·δθ_m,i),
+/// each lane bit for bit the scalar one.
+#[inline(always)]
+fn local_derivative4(
+    m: &Machine,
+    p: &Params,
+    w: &Window,
+    tau: f64,
+    s: &Local4,
+    v0: &[Dq<f64>; 4],
+    pp: f64,
+) -> Local4 {
+    let phi: [f64; 4] = core::array::from_fn(|i| pp * s.dtheta[i]);
+    let v = pmsm::rotate_back_lanes(v0, &phi);
+    let mut d = Local4::default();
+    for i in 0..4 {
+        let speed_mech = p.motor_speed_mech(w.start.wheel_speed[i] + w.accel[i] * tau);
+        let psi = Dq::new(s.psi_d[i], s.psi_q[i]);
+        let cur = m.current_dq(psi);
+        let dpsi = m.flux_derivative(psi, v[i], pp * speed_mech);
+        d.psi_d[i] = dpsi.d;
+        d.psi_q[i] = dpsi.q;
+        d.dtheta[i] = speed_mech;
+        d.elec[i] = m.dc_link_power_w(v[i], cur);
+        d.copper[i] = m.copper_loss_w(cur);
+        d.torque_int[i] = m.torque(psi);
+    }
+    d
 }
 
 /// As [`motors_period`] under centre-aligned PWM: `pwm` = (the duty cycles of inverters A and B,
