@@ -403,7 +403,7 @@ fn run_scenario(
     let out = common.out.clone().unwrap_or_else(|| Path::new("out").join(sc.name));
     out_dir(&out)?;
     let wall = std::time::Instant::now();
-    let run = sc.run(&text, &ov, weights.as_deref())?;
+    let run = sc.run_for_outputs(&text, &ov, weights.as_deref())?;
     let secs = wall.elapsed().as_secs_f64();
     output::write_run(&out, &run, sc.schema_prefix)?;
     print!("{}", run.summary);

@@ -22,7 +22,7 @@ pub struct Scenario {
     /// Whether a DTNC weights document may replace the committed network.
     pub takes_weights: bool,
     config: fn(&str, &Overrides) -> Result<String>,
-    run: fn(&str, &Overrides, Option<&str>) -> Result<RunOutput>,
+    run: fn(&str, &Overrides, Option<&str>, Option<&str>) -> Result<RunOutput>,
 }
 
 impl Scenario {
@@ -39,13 +39,31 @@ impl Scenario {
         overrides: &Overrides,
         weights_json: Option<&str>,
     ) -> Result<RunOutput> {
+        self.check_weights(weights_json)?;
+        (self.run)(toml_text, overrides, weights_json, None)
+    }
+
+    /// As [`Scenario::run`] for a run whose files are written next
+    /// ([`crate::output::write_run`]): its trace encodes `trace.csv` and `trace.mcap` on a second
+    /// core while the run goes on ([`Trace::stream_outputs`]), the same bytes as after it.
+    pub fn run_for_outputs(
+        &self,
+        toml_text: &str,
+        overrides: &Overrides,
+        weights_json: Option<&str>,
+    ) -> Result<RunOutput> {
+        self.check_weights(weights_json)?;
+        (self.run)(toml_text, overrides, weights_json, Some(self.schema_prefix))
+    }
+
+    fn check_weights(&self, weights_json: Option<&str>) -> Result<()> {
         if weights_json.is_some() && !self.takes_weights {
             return Err(config_err(
                 "dtnc_weights",
                 format!("only test1 and test1-fw take DTNC weights, not `{}`", self.name),
             ));
         }
-        (self.run)(toml_text, overrides, weights_json)
+        Ok(())
     }
 }
 
@@ -185,11 +203,11 @@ fn test1_config(text: &str, ov: &Overrides) -> Result<String> {
     Ok(config::to_toml(&c))
 }
 
-fn test1_run(text: &str, ov: &Overrides, weights: Option<&str>) -> Result<RunOutput> {
+fn test1_run(text: &str, ov: &Overrides, weights: Option<&str>, outputs: Option<&str>) -> Result<RunOutput> {
     let c: Test1Config = config::load_test1(text, ov)?;
     let net = weights.map(crate::models::parse).transpose()?;
     let config = config::to_toml(&c);
-    let (m, trace) = test1::run_with_network(c, net)?;
+    let (m, trace) = test1::run_for_outputs(c, net, outputs)?;
     let digest = m.trace_sha256.clone();
     Ok(RunOutput::new("test1", &m, trace, digest, config))
 }
@@ -205,11 +223,16 @@ pub fn load_test1_fw(text: &str, ov: &Overrides) -> Result<Test1Config> {
     config::load_test1_over(&crate::field_weakening::test1_fw_defaults(), text, ov)
 }
 
-fn test1_fw_run(text: &str, ov: &Overrides, weights: Option<&str>) -> Result<RunOutput> {
+fn test1_fw_run(
+    text: &str,
+    ov: &Overrides,
+    weights: Option<&str>,
+    outputs: Option<&str>,
+) -> Result<RunOutput> {
     let c = load_test1_fw(text, ov)?;
     let net = weights.map(crate::models::parse).transpose()?;
     let config = config::to_toml(&c);
-    let (mut m, trace) = test1::run_with_network(c, net)?;
+    let (mut m, trace) = test1::run_for_outputs(c, net, outputs)?;
     m.scenario = "test1-fw";
     let digest = m.trace_sha256.clone();
     Ok(RunOutput::new("test1-fw", &m, trace, digest, config))
@@ -221,10 +244,10 @@ fn test2_config(text: &str, ov: &Overrides) -> Result<String> {
     Ok(config::to_toml(&c))
 }
 
-fn test2_run(text: &str, ov: &Overrides, _: Option<&str>) -> Result<RunOutput> {
+fn test2_run(text: &str, ov: &Overrides, _: Option<&str>, outputs: Option<&str>) -> Result<RunOutput> {
     let c = test2::load_config(text, ov)?;
     let config = config::to_toml(&c);
-    let (m, trace) = test2::run(c)?;
+    let (m, trace) = test2::run_for_outputs(c, outputs)?;
     let digest = m.trace_sha256.clone();
     Ok(RunOutput::new("test2", &m, trace, digest, config))
 }
@@ -259,7 +282,7 @@ fn open_loop_config(text: &str, ov: &Overrides) -> Result<String> {
     Ok(config::to_toml(&c))
 }
 
-fn open_loop_run(text: &str, ov: &Overrides, _: Option<&str>) -> Result<RunOutput> {
+fn open_loop_run(text: &str, ov: &Overrides, _: Option<&str>, _: Option<&str>) -> Result<RunOutput> {
     let c = open_loop_load(text, ov)?;
     let rows = open_loop::run(&c)?;
     let mut trace = Trace::new(open_loop::SIGNALS.to_vec(), 1);

@@ -849,7 +849,21 @@ pub fn run(cfg: Test1Config) -> Result<(Test1Metrics, Trace)> {
 
 /// Runs Test 1 to the end with given DTNC weights.
 pub fn run_with_network(cfg: Test1Config, net: Option<nn::AnyMlp<f64>>) -> Result<(Test1Metrics, Trace)> {
+    run_for_outputs(cfg, net, None)
+}
+
+/// As [`run_with_network`]; with `outputs` (an MCAP schema prefix) the trace encodes its output
+/// files while the run goes on ([`Trace::stream_outputs`]).
+pub fn run_for_outputs(
+    cfg: Test1Config,
+    net: Option<nn::AnyMlp<f64>>,
+    outputs: Option<&str>,
+) -> Result<(Test1Metrics, Trace)> {
     let mut sim = Test1Sim::with_network(cfg, net)?;
+    if let Some(prefix) = outputs {
+        let rows = sim.steps_total();
+        sim.trace.stream_outputs(prefix, rows);
+    }
     crate::stepper::Stepper::run_to_end(&mut sim)?;
     Ok(sim.finish())
 }

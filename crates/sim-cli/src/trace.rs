@@ -7,7 +7,9 @@
 //! byte stream alone, so the digest is the same bits whichever thread computes it, and whatever
 //! the block size.
 
+use crate::encode::{Encoded, OutputEncoder};
 use sha2::{Digest, Sha256};
+use std::collections::BTreeMap;
 use std::sync::{Mutex, mpsc};
 use std::thread;
 
@@ -21,6 +23,13 @@ enum Msg {
     Bytes(Vec<u8>),
     /// Reply with the hasher state after the bytes so far followed by these.
     State(Vec<u8>, mpsc::Sender<Sha256>),
+    /// From now on, encode the output files with this.
+    Outputs(Box<OutputEncoder>),
+    /// Kept rows to encode: values row-major, times [ns].
+    Rows(Vec<f64>, Vec<u64>),
+    /// Reply with the encoded files, the MCAP finished with this Metadata (`None` if no
+    /// encoder is running); the encoder is gone afterwards.
+    Finish(BTreeMap<String, String>, mpsc::Sender<Option<Result<Encoded, String>>>),
 }
 
 /// Running sha256 of a byte stream, computed on a worker thread where the machine has more than one
@@ -56,6 +65,7 @@ impl StreamDigest {
         let handle = thread::Builder::new()
             .name("trace-digest".into())
             .spawn(move || {
+                let mut outputs: Option<Box<OutputEncoder>> = None;
                 while let Ok(msg) = rx.recv() {
                     match msg {
                         Msg::Bytes(mut b) => {
@@ -67,6 +77,15 @@ impl StreamDigest {
                             let mut h = hasher.clone();
                             h.update(&tail);
                             let _ = reply.send(h);
+                        }
+                        Msg::Outputs(enc) => outputs = Some(enc),
+                        Msg::Rows(values, times) => {
+                            if let Some(enc) = &mut outputs {
+                                enc.rows(&values, &times);
+                            }
+                        }
+                        Msg::Finish(metadata, reply) => {
+                            let _ = reply.send(outputs.take().map(|enc| enc.finish(metadata)));
                         }
                     }
                 }
@@ -296,7 +315,6 @@ macro_rules! trace_row {
 
 /// A trace: the signal list, the kept (decimated) rows column-wise, and the running digest of the
 /// full-resolution rows.
-#[derive(Clone)]
 pub struct Trace {
     signals: std::sync::Arc<[Signal]>,
     columns: Vec<Vec<f64>>,
@@ -306,6 +324,29 @@ pub struct Trace {
     hasher: StreamDigest,
     /// Recording switched off ([`Trace::disabled`]).
     off: bool,
+    /// Kept rows not yet handed to the worker's output encoder (row-major values, times), while
+    /// the trace streams its outputs ([`Trace::stream_outputs`]).
+    stream: Option<(Vec<f64>, Vec<u64>)>,
+}
+
+/// Kept rows handed to the output encoder at once.
+const STREAM_BLOCK_ROWS: usize = 256;
+
+impl Clone for Trace {
+    /// A copy of the rows and the digest so far; a copy does not stream its outputs (they are
+    /// encoded when written).
+    fn clone(&self) -> Self {
+        Self {
+            signals: self.signals.clone(),
+            columns: self.columns.clone(),
+            log_time_ns: self.log_time_ns.clone(),
+            decimation: self.decimation,
+            rows_seen: self.rows_seen,
+            hasher: self.hasher.clone(),
+            off: self.off,
+            stream: None,
+        }
+    }
 }
 
 impl Trace {
@@ -324,6 +365,7 @@ impl Trace {
             rows_seen: 0,
             hasher: StreamDigest::new(hasher),
             off: false,
+            stream: None,
         }
     }
 
@@ -339,6 +381,7 @@ impl Trace {
             rows_seen: 0,
             hasher: StreamDigest { pending: Vec::new(), mode: Mode::Inline(Sha256::new()) },
             off: true,
+            stream: None,
         }
     }
 
@@ -370,8 +413,71 @@ impl Trace {
                 c.push(*v);
             }
             self.log_time_ns.push(t_ns);
+            if let Some((values, times)) = &mut self.stream {
+                values.extend_from_slice(row);
+                times.push(t_ns);
+                if times.len() >= STREAM_BLOCK_ROWS {
+                    self.ship_rows();
+                }
+            }
         }
         self.rows_seen += 1;
+    }
+
+    /// From now on, encodes `trace.csv` and `trace.mcap` (MCAP schema names under `schema_prefix`;
+    /// memory reserved for `rows_total` full-resolution rows in all) while the run goes on, the rows kept so far first: the kept rows go in blocks to the
+    /// worker thread that hashes the digest, which encodes them into memory
+    /// ([`OutputEncoder`]); [`crate::output::write_run`] then writes the files from memory. One
+    /// worker for both keeps the run at two busy threads. Nothing where recording is off or the
+    /// digest is hashed inline (one core): the files are then encoded when written, to the same
+    /// bytes.
+    pub fn stream_outputs(&mut self, schema_prefix: &str, rows_total: u64) {
+        let Mode::Worker { tx, .. } = &self.hasher.mode else { return };
+        if self.off || self.stream.is_some() {
+            return;
+        }
+        let kept = usize::try_from(rows_total.div_ceil(self.decimation)).unwrap_or(0);
+        if tx.send(Msg::Outputs(Box::new(OutputEncoder::new(&self.signals, schema_prefix, kept)))).is_err() {
+            return;
+        }
+        let cols = self.columns.len();
+        let mut values = Vec::with_capacity(STREAM_BLOCK_ROWS.max(self.len()) * cols);
+        for r in 0..self.len() {
+            values.extend(self.columns.iter().map(|c| c[r]));
+        }
+        self.stream = Some((values, self.log_time_ns.clone()));
+        self.ship_rows();
+    }
+
+    /// Whether the output files are being encoded while the run goes on ([`Self::stream_outputs`]).
+    pub fn is_streaming_outputs(&self) -> bool {
+        self.stream.is_some()
+    }
+
+    /// Hands the kept rows gathered for the output encoder to the worker.
+    #[cold]
+    fn ship_rows(&mut self) {
+        let cols = self.columns.len();
+        let (Some((values, times)), Mode::Worker { tx, .. }) = (&mut self.stream, &self.hasher.mode) else {
+            return;
+        };
+        let values = core::mem::replace(values, Vec::with_capacity(STREAM_BLOCK_ROWS * cols));
+        let times = core::mem::replace(times, Vec::with_capacity(STREAM_BLOCK_ROWS));
+        tx.send(Msg::Rows(values, times)).expect("trace digest worker stopped");
+    }
+
+    /// The output files encoded while the run went on, finished with the MCAP Metadata
+    /// `metadata` (an encoder error as its message); `None` if the trace did not stream them or
+    /// they were taken already.
+    pub fn take_outputs(&self, metadata: BTreeMap<String, String>) -> Option<Result<Encoded, String>> {
+        let ((values, times), Mode::Worker { tx, .. }) = (self.stream.as_ref()?, &self.hasher.mode) else {
+            return None;
+        };
+        // The rows of the last, partial block (copied: the trace stays as it is).
+        tx.send(Msg::Rows(values.clone(), times.clone())).ok()?;
+        let (reply, answer) = mpsc::channel();
+        tx.send(Msg::Finish(metadata, reply)).ok()?;
+        answer.recv().ok()?
     }
 
     /// sha256 (hex) of the full-resolution trace so far.

@@ -53,5 +53,5 @@ pub use metrics::{
 };
 pub use signals::{InverterRow, MotorRow, N_COLS, SIGNALS, Test2Row, VehicleRow};
 pub(crate) use sim::Pending2;
-pub use sim::{Test2Sim, run};
+pub use sim::{Test2Sim, run, run_for_outputs};
 pub use vehicle;

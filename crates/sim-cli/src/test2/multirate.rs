@@ -173,6 +173,7 @@ pub(super) fn motors_period(
 /// [`local_derivative`] of the four machines at once (lane i = machine i at `tau` [s] after the
 /// window start, its rotor-frame voltage `v0[i]` of the sample angle rotated back by p·δθ_m,i),
 /// each lane bit for bit the scalar one.
+#[allow(clippy::needless_range_loop)] // lane i of every array is machine i
 #[inline(always)]
 fn local_derivative4(
     m: &Machine,

@@ -646,7 +646,17 @@ fn pwm_substep2_linked(
 
 /// Runs Test 2 to the end.
 pub fn run(cfg: Test2Config) -> Result<(Test2Metrics, Trace)> {
+    run_for_outputs(cfg, None)
+}
+
+/// As [`run`]; with `outputs` (an MCAP schema prefix) the trace encodes its output files while
+/// the run goes on ([`Trace::stream_outputs`]).
+pub fn run_for_outputs(cfg: Test2Config, outputs: Option<&str>) -> Result<(Test2Metrics, Trace)> {
     let mut sim = Test2Sim::new(cfg)?;
+    if let Some(prefix) = outputs {
+        let rows = sim.steps_total();
+        sim.trace.stream_outputs(prefix, rows);
+    }
     crate::stepper::Stepper::run_to_end(&mut sim)?;
     Ok(sim.finish())
 }
