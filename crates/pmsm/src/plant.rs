@@ -446,15 +446,19 @@ mod tests {
         // Small angles of both signs, the polynomial limit, just beyond it, and large angles.
         let lim = SMALL_ANGLE_MAX_RAD;
         let next = f64::from_bits(lim.to_bits() + 1);
-        let phis = [0.0, -0.0, 1e-9, -3e-3, 0.0241, -0.09, lim, -lim, next, -next, 0.5, -2.9, 7.0, 1e-300];
+        let (nan, inf) = (f64::NAN, f64::INFINITY);
+        let phis = [
+            0.0, -0.0, 1e-9, -3e-3, 0.0241, -0.09, lim, -lim, next, -next, 0.5, -2.9, 7.0, 1e-300, nan, inf,
+            -inf, 0.01,
+        ];
         for w in phis.windows(4) {
             let phi = [w[0], w[1], w[2], w[3]];
             let x = [Dq::new(1.3, -40.0), Dq::new(-220.0, 7.5), Dq::new(0.0, 1.0), Dq::new(5e-3, 3e2)];
             let lanes = rotate_back_lanes(&x, &phi);
             for i in 0..4 {
                 let one = rotate_back(x[i], phi[i]);
-                assert_eq!(lanes[i].d.to_bits(), one.d.to_bits(), "φ = {}", phi[i]);
-                assert_eq!(lanes[i].q.to_bits(), one.q.to_bits(), "φ = {}", phi[i]);
+                let same = |a: f64, b: f64| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan());
+                assert!(same(lanes[i].d, one.d) && same(lanes[i].q, one.q), "φ = {}", phi[i]);
             }
         }
     }

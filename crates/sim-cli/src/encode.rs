@@ -24,7 +24,7 @@ pub const MCAP_METADATA_NAME: &str = "evtraction";
 const MCAP_CHUNK_BYTES: u64 = 1 << 20;
 
 /// The CSV header: the unique column names, comma-separated, and a newline.
-fn csv_header(signals: &[Signal]) -> Vec<u8> {
+pub(crate) fn csv_header(signals: &[Signal]) -> Vec<u8> {
     let names: Vec<&str> = signals.iter().map(|s| s.name).collect();
     let mut h = names.join(",").into_bytes();
     h.push(b'\n');
@@ -33,7 +33,7 @@ fn csv_header(signals: &[Signal]) -> Vec<u8> {
 
 /// Appends one CSV line of `row` to `out`: every value in the shortest round-trip form
 /// ([`crate::floatfmt::push_lower_exp`]; `NaN`, `inf`, `-inf` for non-finite values).
-pub fn csv_line(out: &mut Vec<u8>, row: &[f64]) {
+pub(crate) fn csv_line(out: &mut Vec<u8>, row: &[f64]) {
     for (c, v) in row.iter().enumerate() {
         if c > 0 {
             out.push(b',');
@@ -44,7 +44,7 @@ pub fn csv_line(out: &mut Vec<u8>, row: &[f64]) {
 }
 
 /// `trace.csv` as text: the header, then [`CsvText::row`] per kept row.
-pub struct CsvText {
+pub(crate) struct CsvText {
     bytes: Vec<u8>,
 }
 
@@ -61,24 +61,6 @@ impl CsvText {
     pub fn into_bytes(self) -> Vec<u8> {
         self.bytes
     }
-}
-
-/// Writes the CSV of the kept rows `rows` (row r = its values) into `f`, in blocks of about 64 KiB.
-pub fn write_csv_rows(
-    f: &mut dyn Write,
-    signals: &[Signal],
-    rows: impl Iterator<Item = Vec<f64>>,
-) -> std::io::Result<()> {
-    f.write_all(&csv_header(signals))?;
-    let mut block = Vec::with_capacity(1 << 17);
-    for row in rows {
-        csv_line(&mut block, &row);
-        if block.len() >= 1 << 16 {
-            f.write_all(&block)?;
-            block.clear();
-        }
-    }
-    f.write_all(&block)
 }
 
 /// JSON Schema of one channel: an object with one property per signal of the topic (named by
@@ -125,7 +107,7 @@ fn channels(signals: &[Signal]) -> Vec<Channel> {
 /// fields of the topic and `t_s`, a non-finite value as JSON `null` (never a number it is not),
 /// schemas named by the schema prefix, LZ4-compressed chunks of 1 MiB with message and chunk
 /// indexes and a summary; [`McapWriter::finish`] adds the Metadata record [`MCAP_METADATA_NAME`].
-pub struct McapWriter<W: Write + Seek> {
+pub(crate) struct McapWriter<W: Write + Seek> {
     w: mcap::Writer<W>,
     channels: Vec<Channel>,
     ids: Vec<u16>,
@@ -177,7 +159,7 @@ impl<W: Write + Seek> McapWriter<W> {
             };
             self.w.write_to_known_channel(&header, &self.msg)?;
         }
-        self.rows += 1;
+        self.rows = self.rows.wrapping_add(1);
         Ok(())
     }
 
@@ -190,11 +172,11 @@ impl<W: Write + Seek> McapWriter<W> {
 }
 
 /// Both trace files of a streamed run, in memory.
-pub struct Encoded {
+pub(crate) struct Encoded {
     /// `trace.csv`.
     pub csv: Vec<u8>,
-    /// `trace.mcap`.
-    pub mcap: Vec<u8>,
+    /// `trace.mcap`, or the MCAP writer's error message.
+    pub mcap: Result<Vec<u8>, String>,
     /// Kept rows encoded.
     pub rows: usize,
 }
@@ -202,7 +184,7 @@ pub struct Encoded {
 /// The encoders of both trace files into memory, fed kept rows in blocks (on the trace's worker
 /// thread, [`crate::trace::Trace::stream_outputs`]). An MCAP error is kept and reported by
 /// [`OutputEncoder::finish`].
-pub struct OutputEncoder {
+pub(crate) struct OutputEncoder {
     cols: usize,
     csv: CsvText,
     mcap: Result<McapWriter<Cursor<Vec<u8>>>, String>,
@@ -240,9 +222,10 @@ impl OutputEncoder {
         }
     }
 
-    /// Both files, the MCAP finished with the Metadata `metadata`; an MCAP error as its message.
-    pub fn finish(self, metadata: BTreeMap<String, String>) -> Result<Encoded, String> {
-        let mcap = self.mcap?.finish(metadata).map_err(|e| e.to_string())?.into_inner();
-        Ok(Encoded { csv: self.csv.into_bytes(), mcap, rows: self.rows })
+    /// Both files, the MCAP finished with the Metadata `metadata` (an MCAP error as its message).
+    pub fn finish(self, metadata: BTreeMap<String, String>) -> Encoded {
+        let mcap =
+            self.mcap.and_then(|m| m.finish(metadata).map_err(|e| e.to_string())).map(Cursor::into_inner);
+        Encoded { csv: self.csv.into_bytes(), mcap, rows: self.rows }
     }
 }

@@ -11,7 +11,7 @@ pub mod compare;
 pub mod config;
 pub mod dataset;
 pub mod dc_link;
-pub mod encode;
+pub(crate) mod encode;
 pub mod error;
 pub mod external;
 pub mod field_weakening;

@@ -55,7 +55,18 @@ pub fn write_csv(path: &Path, trace: &Trace) -> Result<()> {
 }
 
 fn csv_rows(f: &mut dyn Write, trace: &Trace) -> std::io::Result<()> {
-    encode::write_csv_rows(f, trace.signals(), kept_rows(trace))
+    f.write_all(&encode::csv_header(trace.signals()))?;
+    // Rows are gathered into blocks of about 64 KiB and written at once.
+    let mut block = Vec::with_capacity(1 << 17);
+    for_kept_rows(trace, |_, row| -> std::io::Result<()> {
+        encode::csv_line(&mut block, row);
+        if block.len() >= 1 << 16 {
+            f.write_all(&block)?;
+            block.clear();
+        }
+        Ok(())
+    })?;
+    f.write_all(&block)
 }
 
 /// Writes rows of plain numbers under a header (atomically, see [`write_file`]).
@@ -76,15 +87,14 @@ pub fn rows_csv_text<const N: usize>(header: &str, rows: &[[f64; N]]) -> String 
     s
 }
 
-/// Name of the MCAP Metadata record a run writes (see [`RunOutput::metadata`]).
-pub const MCAP_METADATA_NAME: &str = encode::MCAP_METADATA_NAME;
+pub use encode::MCAP_METADATA_NAME;
 
 /// Writes a run's trace as MCAP (atomically, see [`write_file`]): one channel per topic of the
 /// trace's signals, each message's properties the fields of the topic (`speed_mech_rad_s` on
 /// `/motor/1`, …) and `t_s`, a non-finite value as JSON `null` (never a number it is not);
 /// schemas named by `schema_prefix`; LZ4-compressed chunks with message and chunk indexes and a
 /// summary; and, after the messages, the Metadata record [`MCAP_METADATA_NAME`] with
-/// [`RunOutput::metadata`] ([`encode::McapWriter`]).
+/// [`RunOutput::metadata`].
 pub fn write_mcap(path: &Path, run: &RunOutput, schema_prefix: &str) -> Result<()> {
     let (dir, name) = split_path(path)?;
     let mut t = Transaction::begin_existing(dir);
@@ -97,10 +107,20 @@ fn two_cores() -> bool {
     std::thread::available_parallelism().is_ok_and(|n| n.get() > 1)
 }
 
-/// The kept rows of `trace`, row by row.
-fn kept_rows(trace: &Trace) -> impl Iterator<Item = Vec<f64>> + '_ {
+/// Calls `f` with every kept row of `trace` in order (one buffer, refilled).
+fn for_kept_rows<E>(
+    trace: &Trace,
+    mut f: impl FnMut(u64, &[f64]) -> core::result::Result<(), E>,
+) -> core::result::Result<(), E> {
     let cols = trace.columns();
-    (0..trace.len()).map(move |r| cols.iter().map(|c| c[r]).collect())
+    let mut row = vec![0.0; cols.len()];
+    for (r, &t) in trace.log_time_ns().iter().enumerate() {
+        for (x, c) in row.iter_mut().zip(cols) {
+            *x = c[r];
+        }
+        f(t, &row)?;
+    }
+    Ok(())
 }
 
 /// Encodes and writes the MCAP of `run` into a file of a transaction; a writer error that is not
@@ -127,9 +147,7 @@ fn mcap_into(f: OpenFile, run: &RunOutput, schema_prefix: &str) -> Result<()> {
 fn mcap_rows<W: Write + Seek>(w: W, run: &RunOutput, schema_prefix: &str) -> mcap::McapResult<()> {
     let trace = &run.trace;
     let mut m = encode::McapWriter::new(w, trace.signals(), schema_prefix)?;
-    for (row, &t) in kept_rows(trace).zip(trace.log_time_ns()) {
-        m.row(t, &row)?;
-    }
+    for_kept_rows(trace, |t, row| m.row(t, row))?;
     m.finish(run.metadata())?;
     Ok(())
 }
@@ -170,8 +188,8 @@ pub fn write_run(dir: &Path, run: &RunOutput, schema_prefix: &str) -> Result<()>
 /// As [`write_run`], into an open transaction (a test can inject a write fault into it first).
 ///
 /// `trace.csv` and `trace.mcap` are written at the same time on two cores: from memory when the
-/// trace encoded them while the run went on ([`Trace::stream_outputs`]), else encoded now
-/// ([`encode`]); their bytes are the same either way. If both fail, the error is `trace.csv`'s,
+/// trace encoded them while the run went on (a CLI run, `Scenario::run_for_outputs`), else
+/// encoded now; their bytes are the same either way. If both fail, the error is `trace.csv`'s,
 /// as when they were written one after the other.
 pub fn write_run_in(t: Transaction, run: &RunOutput, schema_prefix: &str) -> Result<()> {
     write_run_on(t, run, schema_prefix, two_cores())
@@ -181,14 +199,22 @@ fn write_run_on(mut t: Transaction, run: &RunOutput, schema_prefix: &str, parall
     t.text("config.toml", &run.config)?;
     let csv = t.open("trace.csv")?;
     let mcap = t.open("trace.mcap")?;
-    let (csv, mcap) = match run.trace.take_outputs(run.metadata()) {
+    let streamed = run.trace.take_outputs(run.metadata()).filter(|enc| enc.rows == run.trace.len());
+    let (csv, mcap) = match streamed {
         // Encoded while the run went on: written from memory.
-        Some(Ok(enc)) if enc.rows == run.trace.len() => {
-            both(parallel, || csv.write(|w| w.write_all(&enc.csv)), || mcap.write(|w| w.write_all(&enc.mcap)))
+        Some(enc) => {
+            let path = mcap.path().to_path_buf();
+            both(
+                parallel,
+                || csv.write(|w| w.write_all(&enc.csv)),
+                || match &enc.mcap {
+                    Ok(bytes) => mcap.write(|w| w.write_all(bytes)),
+                    Err(message) => Err(EngineError::Mcap { path, message: message.clone() }),
+                },
+            )
         }
-        Some(Err(message)) => return Err(EngineError::Mcap { path: mcap.path().to_path_buf(), message }),
-        // Not streamed (or not every row): encoded now.
-        _ => {
+        // Not streamed: encoded now.
+        None => {
             both(parallel, || csv.write(|w| csv_rows(w, &run.trace)), || mcap_into(mcap, run, schema_prefix))
         }
     };
@@ -235,7 +261,11 @@ mod tests {
     fn outputs_are_the_same_bytes_streamed_or_not_on_one_thread_and_on_two() {
         let run = short_run();
         let streamed = crate::scenario::find("test1").unwrap().run_for_outputs(SHORT, &[], None).unwrap();
-        assert!(run.trace.len() > 2 * 256, "several blocks of rows: {}", run.trace.len());
+        assert!(
+            run.trace.len() > 2 * crate::trace::STREAM_BLOCK_ROWS,
+            "several blocks of rows: {}",
+            run.trace.len()
+        );
         if std::thread::available_parallelism().is_ok_and(|n| n.get() > 1) {
             assert!(streamed.trace.is_streaming_outputs(), "a CLI run streams its outputs on two cores");
         }

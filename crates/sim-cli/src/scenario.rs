@@ -22,6 +22,7 @@ pub struct Scenario {
     /// Whether a DTNC weights document may replace the committed network.
     pub takes_weights: bool,
     config: fn(&str, &Overrides) -> Result<String>,
+    /// (config text, overrides, DTNC weights, MCAP schema prefix to stream the outputs under).
     run: fn(&str, &Overrides, Option<&str>, Option<&str>) -> Result<RunOutput>,
 }
 
@@ -44,8 +45,9 @@ impl Scenario {
     }
 
     /// As [`Scenario::run`] for a run whose files are written next
-    /// ([`crate::output::write_run`]): its trace encodes `trace.csv` and `trace.mcap` on a second
-    /// core while the run goes on ([`Trace::stream_outputs`]), the same bytes as after it.
+    /// ([`crate::output::write_run`]): where the machine has a second core, its trace encodes
+    /// `trace.csv` and `trace.mcap` while the run goes on (`Trace::stream_outputs`), the same
+    /// bytes as when they are encoded after it.
     pub fn run_for_outputs(
         &self,
         toml_text: &str,
@@ -203,11 +205,16 @@ fn test1_config(text: &str, ov: &Overrides) -> Result<String> {
     Ok(config::to_toml(&c))
 }
 
-fn test1_run(text: &str, ov: &Overrides, weights: Option<&str>, outputs: Option<&str>) -> Result<RunOutput> {
+fn test1_run(
+    text: &str,
+    ov: &Overrides,
+    weights: Option<&str>,
+    stream_prefix: Option<&str>,
+) -> Result<RunOutput> {
     let c: Test1Config = config::load_test1(text, ov)?;
     let net = weights.map(crate::models::parse).transpose()?;
     let config = config::to_toml(&c);
-    let (m, trace) = test1::run_for_outputs(c, net, outputs)?;
+    let (m, trace) = test1::run_for_outputs(c, net, stream_prefix)?;
     let digest = m.trace_sha256.clone();
     Ok(RunOutput::new("test1", &m, trace, digest, config))
 }
@@ -227,12 +234,12 @@ fn test1_fw_run(
     text: &str,
     ov: &Overrides,
     weights: Option<&str>,
-    outputs: Option<&str>,
+    stream_prefix: Option<&str>,
 ) -> Result<RunOutput> {
     let c = load_test1_fw(text, ov)?;
     let net = weights.map(crate::models::parse).transpose()?;
     let config = config::to_toml(&c);
-    let (mut m, trace) = test1::run_for_outputs(c, net, outputs)?;
+    let (mut m, trace) = test1::run_for_outputs(c, net, stream_prefix)?;
     m.scenario = "test1-fw";
     let digest = m.trace_sha256.clone();
     Ok(RunOutput::new("test1-fw", &m, trace, digest, config))
@@ -244,10 +251,10 @@ fn test2_config(text: &str, ov: &Overrides) -> Result<String> {
     Ok(config::to_toml(&c))
 }
 
-fn test2_run(text: &str, ov: &Overrides, _: Option<&str>, outputs: Option<&str>) -> Result<RunOutput> {
+fn test2_run(text: &str, ov: &Overrides, _: Option<&str>, stream_prefix: Option<&str>) -> Result<RunOutput> {
     let c = test2::load_config(text, ov)?;
     let config = config::to_toml(&c);
-    let (m, trace) = test2::run_for_outputs(c, outputs)?;
+    let (m, trace) = test2::run_for_outputs(c, stream_prefix)?;
     let digest = m.trace_sha256.clone();
     Ok(RunOutput::new("test2", &m, trace, digest, config))
 }

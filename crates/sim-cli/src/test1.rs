@@ -852,15 +852,15 @@ pub fn run_with_network(cfg: Test1Config, net: Option<nn::AnyMlp<f64>>) -> Resul
     run_for_outputs(cfg, net, None)
 }
 
-/// As [`run_with_network`]; with `outputs` (an MCAP schema prefix) the trace encodes its output
-/// files while the run goes on ([`Trace::stream_outputs`]).
+/// As [`run_with_network`]; with `stream_prefix` (an MCAP schema prefix) the trace encodes its
+/// output files while the run goes on (`Trace::stream_outputs`).
 pub fn run_for_outputs(
     cfg: Test1Config,
     net: Option<nn::AnyMlp<f64>>,
-    outputs: Option<&str>,
+    stream_prefix: Option<&str>,
 ) -> Result<(Test1Metrics, Trace)> {
     let mut sim = Test1Sim::with_network(cfg, net)?;
-    if let Some(prefix) = outputs {
+    if let Some(prefix) = stream_prefix {
         let rows = sim.steps_total();
         sim.trace.stream_outputs(prefix, rows);
     }

@@ -10,6 +10,7 @@
 use crate::encode::{Encoded, OutputEncoder};
 use sha2::{Digest, Sha256};
 use std::collections::BTreeMap;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Mutex, mpsc};
 use std::thread;
 
@@ -29,7 +30,7 @@ enum Msg {
     Rows(Vec<f64>, Vec<u64>),
     /// Reply with the encoded files, the MCAP finished with this Metadata (`None` if no
     /// encoder is running); the encoder is gone afterwards.
-    Finish(BTreeMap<String, String>, mpsc::Sender<Option<Result<Encoded, String>>>),
+    Finish(BTreeMap<String, String>, mpsc::Sender<Option<Encoded>>),
 }
 
 /// Running sha256 of a byte stream, computed on a worker thread where the machine has more than one
@@ -327,10 +328,16 @@ pub struct Trace {
     /// Kept rows not yet handed to the worker's output encoder (row-major values, times), while
     /// the trace streams its outputs ([`Trace::stream_outputs`]).
     stream: Option<(Vec<f64>, Vec<u64>)>,
+    /// The streamed outputs were taken ([`Trace::take_outputs`]): no more rows go to the encoder.
+    outputs_taken: AtomicBool,
 }
 
 /// Kept rows handed to the output encoder at once.
-const STREAM_BLOCK_ROWS: usize = 256;
+pub(crate) const STREAM_BLOCK_ROWS: usize = 256;
+/// Most kept values (rows × columns) a trace encodes in memory while the run goes on (about
+/// 44 bytes each in the two files' buffers, i.e. at most ≈ 370 MB); a longer trace's files are
+/// encoded when written, in 64 KiB blocks. Test 2 at its default decimation keeps 2.4·10⁶.
+const STREAM_MAX_VALUES: u64 = 1 << 23;
 
 impl Clone for Trace {
     /// A copy of the rows and the digest so far; a copy does not stream its outputs (they are
@@ -345,6 +352,7 @@ impl Clone for Trace {
             hasher: self.hasher.clone(),
             off: self.off,
             stream: None,
+            outputs_taken: AtomicBool::new(false),
         }
     }
 }
@@ -366,6 +374,7 @@ impl Trace {
             hasher: StreamDigest::new(hasher),
             off: false,
             stream: None,
+            outputs_taken: AtomicBool::new(false),
         }
     }
 
@@ -382,6 +391,7 @@ impl Trace {
             hasher: StreamDigest { pending: Vec::new(), mode: Mode::Inline(Sha256::new()) },
             off: true,
             stream: None,
+            outputs_taken: AtomicBool::new(false),
         }
     }
 
@@ -413,7 +423,9 @@ impl Trace {
                 c.push(*v);
             }
             self.log_time_ns.push(t_ns);
-            if let Some((values, times)) = &mut self.stream {
+            if let Some((values, times)) = &mut self.stream
+                && !self.outputs_taken.load(Ordering::Relaxed)
+            {
                 values.extend_from_slice(row);
                 times.push(t_ns);
                 if times.len() >= STREAM_BLOCK_ROWS {
@@ -424,20 +436,25 @@ impl Trace {
         self.rows_seen += 1;
     }
 
-    /// From now on, encodes `trace.csv` and `trace.mcap` (MCAP schema names under `schema_prefix`;
-    /// memory reserved for `rows_total` full-resolution rows in all) while the run goes on, the rows kept so far first: the kept rows go in blocks to the
-    /// worker thread that hashes the digest, which encodes them into memory
-    /// ([`OutputEncoder`]); [`crate::output::write_run`] then writes the files from memory. One
-    /// worker for both keeps the run at two busy threads. Nothing where recording is off or the
-    /// digest is hashed inline (one core): the files are then encoded when written, to the same
-    /// bytes.
-    pub fn stream_outputs(&mut self, schema_prefix: &str, rows_total: u64) {
+    /// From now on, encodes `trace.csv` and `trace.mcap` (MCAP schema names under
+    /// `schema_prefix`) while the run goes on, the rows kept so far first, for a run of
+    /// `rows_total` full-resolution rows in all. The kept rows go in blocks to the worker thread
+    /// that hashes the digest, which encodes them into memory ([`OutputEncoder`]);
+    /// [`crate::output::write_run`] then writes the files from memory. One worker for both keeps
+    /// the run at two busy threads. Nothing where recording is off, the digest is hashed inline
+    /// (one core) or the trace would keep more than [`STREAM_MAX_VALUES`] values: the files are
+    /// then encoded when written, to the same bytes.
+    pub(crate) fn stream_outputs(&mut self, schema_prefix: &str, rows_total: u64) {
         let Mode::Worker { tx, .. } = &self.hasher.mode else { return };
-        if self.off || self.stream.is_some() {
+        let kept = rows_total.max(self.rows_seen).div_ceil(self.decimation);
+        if self.off
+            || self.stream.is_some()
+            || kept.saturating_mul(self.columns.len() as u64) > STREAM_MAX_VALUES
+        {
             return;
         }
-        let kept = usize::try_from(rows_total.div_ceil(self.decimation)).unwrap_or(0);
-        if tx.send(Msg::Outputs(Box::new(OutputEncoder::new(&self.signals, schema_prefix, kept)))).is_err() {
+        let enc = OutputEncoder::new(&self.signals, schema_prefix, kept as usize);
+        if tx.send(Msg::Outputs(Box::new(enc))).is_err() {
             return;
         }
         let cols = self.columns.len();
@@ -449,9 +466,10 @@ impl Trace {
         self.ship_rows();
     }
 
-    /// Whether the output files are being encoded while the run goes on ([`Self::stream_outputs`]).
+    /// Whether the output files are being encoded while the run goes on (a CLI run,
+    /// [`crate::scenario::Scenario::run_for_outputs`]), until they are taken to be written.
     pub fn is_streaming_outputs(&self) -> bool {
-        self.stream.is_some()
+        self.stream.is_some() && !self.outputs_taken.load(Ordering::Relaxed)
     }
 
     /// Hands the kept rows gathered for the output encoder to the worker.
@@ -467,12 +485,16 @@ impl Trace {
     }
 
     /// The output files encoded while the run went on, finished with the MCAP Metadata
-    /// `metadata` (an encoder error as its message); `None` if the trace did not stream them or
-    /// they were taken already.
-    pub fn take_outputs(&self, metadata: BTreeMap<String, String>) -> Option<Result<Encoded, String>> {
+    /// `metadata`; `None` if the trace did not stream them or they were taken already (once
+    /// taken, no more rows go to the encoder). The caller checks [`Encoded::rows`] against
+    /// [`Self::len`] before using them.
+    pub(crate) fn take_outputs(&self, metadata: BTreeMap<String, String>) -> Option<Encoded> {
         let ((values, times), Mode::Worker { tx, .. }) = (self.stream.as_ref()?, &self.hasher.mode) else {
             return None;
         };
+        if self.outputs_taken.swap(true, Ordering::Relaxed) {
+            return None;
+        }
         // The rows of the last, partial block (copied: the trace stays as it is).
         tx.send(Msg::Rows(values.clone(), times.clone())).ok()?;
         let (reply, answer) = mpsc::channel();
@@ -569,5 +591,57 @@ mod tests {
             assert_eq!(t.rows_seen(), 9_000);
             assert_eq!(t.len(), 9_000usize.div_ceil(7));
         }
+    }
+
+    /// Streaming started after rows were kept gives the files of the whole trace: the same bytes as
+    /// encoding it afterwards (several blocks, a partial last one); they are taken once; a
+    /// streaming trace dropped without taking them shuts its worker down.
+    #[test]
+    fn streamed_outputs_started_mid_run_are_the_files_of_the_whole_trace() {
+        let signals = vec![sig("t_s", "s", "/x"), sig("a_m", "m", "/x"), sig("b_v", "V", "/y")];
+        let rows: Vec<[f64; 3]> = (0..3_000)
+            .map(|k| {
+                [
+                    k as f64 * 1e-3,
+                    numerics::gateway::sin(k as f64 * 0.37),
+                    if k == 7 { f64::NAN } else { -(k as f64) },
+                ]
+            })
+            .collect();
+        let mut t = Trace::new(signals.clone(), 3);
+        if !matches!(t.hasher.mode, Mode::Worker { .. }) {
+            return; // one core: nothing streams (the files are encoded when written)
+        }
+        for (k, r) in rows.iter().enumerate().take(1_000) {
+            t.record(k as u64 * 1_000_000, r);
+        }
+        t.stream_outputs("evtraction.x.", rows.len() as u64);
+        assert!(t.is_streaming_outputs());
+        for (k, r) in rows.iter().enumerate().skip(1_000) {
+            t.record(k as u64 * 1_000_000, r);
+        }
+        let meta: BTreeMap<String, String> = [("k".to_string(), "v".to_string())].into();
+        let enc = t.take_outputs(meta.clone()).expect("streamed");
+        assert!(!t.is_streaming_outputs() && t.take_outputs(meta.clone()).is_none(), "taken once");
+        assert_eq!(enc.rows, t.len());
+        // The same files encoded from the kept columns.
+        let mut csv = crate::encode::CsvText::new(&signals);
+        let mut mcap =
+            crate::encode::McapWriter::new(std::io::Cursor::new(Vec::new()), &signals, "evtraction.x.")
+                .unwrap();
+        for r in 0..t.len() {
+            let row: Vec<f64> = t.columns().iter().map(|c| c[r]).collect();
+            csv.row(&row);
+            mcap.row(t.log_time_ns()[r], &row).unwrap();
+        }
+        assert!(enc.csv == csv.into_bytes(), "csv");
+        assert!(enc.mcap.unwrap() == mcap.finish(meta).unwrap().into_inner(), "mcap");
+        // Dropped while streaming, nothing taken: the worker stops (the test would hang otherwise).
+        let mut u = Trace::new(signals, 1);
+        u.stream_outputs("evtraction.x.", 600);
+        for (k, r) in rows.iter().enumerate().take(600) {
+            u.record(k as u64, r);
+        }
+        drop(u);
     }
 }

@@ -55,10 +55,10 @@ impl OdeState for Local {
 
 /// The four machines' [`Local`] states side by side (lane i = machine i) for
 /// [`motors_period`]: one RK4 stage of all four is one pass of independent arithmetic, which
-/// the processor overlaps (and LLVM vectorises), where four machines stepped one after the other
-/// are four long dependency chains in turn. Every lane does the operations of [`Local`] in the
+/// the processor overlaps, where four machines stepped one after the other are four long
+/// dependency chains in turn. Every lane does the operations of [`Local`] in the
 /// same order, so each machine's bits are those of its own step.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Default)]
 struct Local4 {
     psi_d: [f64; 4],
     psi_q: [f64; 4],

@@ -649,11 +649,11 @@ pub fn run(cfg: Test2Config) -> Result<(Test2Metrics, Trace)> {
     run_for_outputs(cfg, None)
 }
 
-/// As [`run`]; with `outputs` (an MCAP schema prefix) the trace encodes its output files while
-/// the run goes on ([`Trace::stream_outputs`]).
-pub fn run_for_outputs(cfg: Test2Config, outputs: Option<&str>) -> Result<(Test2Metrics, Trace)> {
+/// As [`run`]; with `stream_prefix` (an MCAP schema prefix) the trace encodes its output
+/// files while the run goes on (`Trace::stream_outputs`).
+pub fn run_for_outputs(cfg: Test2Config, stream_prefix: Option<&str>) -> Result<(Test2Metrics, Trace)> {
     let mut sim = Test2Sim::new(cfg)?;
-    if let Some(prefix) = outputs {
+    if let Some(prefix) = stream_prefix {
         let rows = sim.steps_total();
         sim.trace.stream_outputs(prefix, rows);
     }
