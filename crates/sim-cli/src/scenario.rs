@@ -34,14 +34,8 @@ impl Scenario {
 
     /// Runs the scenario with a TOML config text (may be empty), dotted overrides and, where
     /// [`Scenario::takes_weights`], a DTNC weights document (JSON).
-    pub fn run(
-        &self,
-        toml_text: &str,
-        overrides: &Overrides,
-        weights_json: Option<&str>,
-    ) -> Result<RunOutput> {
-        self.check_weights(weights_json)?;
-        (self.run)(toml_text, overrides, weights_json, None)
+    pub fn run(&self, toml_text: &str, overrides: &Overrides, weights: Option<&str>) -> Result<RunOutput> {
+        self.start(toml_text, overrides, weights, None)
     }
 
     /// As [`Scenario::run`] for a run whose files are written next
@@ -51,21 +45,27 @@ impl Scenario {
     pub fn run_for_outputs(
         &self,
         toml_text: &str,
-        overrides: &Overrides,
-        weights_json: Option<&str>,
+        ov: &Overrides,
+        weights: Option<&str>,
     ) -> Result<RunOutput> {
-        self.check_weights(weights_json)?;
-        (self.run)(toml_text, overrides, weights_json, Some(self.schema_prefix))
+        self.start(toml_text, ov, weights, Some(self.schema_prefix))
     }
 
-    fn check_weights(&self, weights_json: Option<&str>) -> Result<()> {
-        if weights_json.is_some() && !self.takes_weights {
+    /// Checks that a weights document goes to a scenario that takes one, then runs.
+    fn start(
+        &self,
+        text: &str,
+        ov: &Overrides,
+        weights: Option<&str>,
+        stream: Option<&str>,
+    ) -> Result<RunOutput> {
+        if weights.is_some() && !self.takes_weights {
             return Err(config_err(
                 "dtnc_weights",
                 format!("only test1 and test1-fw take DTNC weights, not `{}`", self.name),
             ));
         }
-        Ok(())
+        (self.run)(text, ov, weights, stream)
     }
 }
 
@@ -205,18 +205,23 @@ fn test1_config(text: &str, ov: &Overrides) -> Result<String> {
     Ok(config::to_toml(&c))
 }
 
-fn test1_run(
-    text: &str,
-    ov: &Overrides,
+fn test1_run(text: &str, ov: &Overrides, weights: Option<&str>, stream: Option<&str>) -> Result<RunOutput> {
+    test1_like("test1", config::load_test1(text, ov)?, weights, stream)
+}
+
+/// Runs a Test 1 config `c` as scenario `name` (`test1`, `test1-fw`).
+fn test1_like(
+    name: &'static str,
+    c: Test1Config,
     weights: Option<&str>,
-    stream_prefix: Option<&str>,
+    stream: Option<&str>,
 ) -> Result<RunOutput> {
-    let c: Test1Config = config::load_test1(text, ov)?;
     let net = weights.map(crate::models::parse).transpose()?;
     let config = config::to_toml(&c);
-    let (m, trace) = test1::run_for_outputs(c, net, stream_prefix)?;
+    let (mut m, trace) = test1::run_for_outputs(c, net, stream)?;
+    m.scenario = name;
     let digest = m.trace_sha256.clone();
-    Ok(RunOutput::new("test1", &m, trace, digest, config))
+    Ok(RunOutput::new(name, &m, trace, digest, config))
 }
 
 fn test1_fw_config(text: &str, ov: &Overrides) -> Result<String> {
@@ -234,15 +239,9 @@ fn test1_fw_run(
     text: &str,
     ov: &Overrides,
     weights: Option<&str>,
-    stream_prefix: Option<&str>,
+    stream: Option<&str>,
 ) -> Result<RunOutput> {
-    let c = load_test1_fw(text, ov)?;
-    let net = weights.map(crate::models::parse).transpose()?;
-    let config = config::to_toml(&c);
-    let (mut m, trace) = test1::run_for_outputs(c, net, stream_prefix)?;
-    m.scenario = "test1-fw";
-    let digest = m.trace_sha256.clone();
-    Ok(RunOutput::new("test1-fw", &m, trace, digest, config))
+    test1_like("test1-fw", load_test1_fw(text, ov)?, weights, stream)
 }
 
 fn test2_config(text: &str, ov: &Overrides) -> Result<String> {
@@ -251,10 +250,10 @@ fn test2_config(text: &str, ov: &Overrides) -> Result<String> {
     Ok(config::to_toml(&c))
 }
 
-fn test2_run(text: &str, ov: &Overrides, _: Option<&str>, stream_prefix: Option<&str>) -> Result<RunOutput> {
+fn test2_run(text: &str, ov: &Overrides, _: Option<&str>, stream: Option<&str>) -> Result<RunOutput> {
     let c = test2::load_config(text, ov)?;
     let config = config::to_toml(&c);
-    let (m, trace) = test2::run_for_outputs(c, stream_prefix)?;
+    let (m, trace) = test2::run_for_outputs(c, stream)?;
     let digest = m.trace_sha256.clone();
     Ok(RunOutput::new("test2", &m, trace, digest, config))
 }
