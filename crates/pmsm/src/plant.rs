@@ -334,7 +334,12 @@ impl<M: Magnetics> Machine<M> {
 /// R(−φ) x: the rotor-frame vector `x` of angle θ expressed in the frame of θ + φ [any unit].
 #[inline(always)]
 pub fn rotate_back(x: Dq<f64>, phi: f64) -> Dq<f64> {
-    let (s, c) = small_sin_cos(phi);
+    rotate_by(x, small_sin_cos(phi))
+}
+
+/// R(−φ) x from (sin φ, cos φ) = `(s, c)`.
+#[inline(always)]
+fn rotate_by(x: Dq<f64>, (s, c): (f64, f64)) -> Dq<f64> {
     Dq::new(x.d * c + x.q * s, -x.d * s + x.q * c)
 }
 
@@ -350,6 +355,13 @@ pub fn small_sin_cos(phi: f64) -> (f64, f64) {
     if phi.abs() > SMALL_ANGLE_MAX_RAD {
         return Real::sin_cos(phi);
     }
+    small_angle_polynomials(phi)
+}
+
+/// The Taylor polynomials of [`small_sin_cos`], for any φ (meaningful for |φ| ≤
+/// [`SMALL_ANGLE_MAX_RAD`]).
+#[inline(always)]
+fn small_angle_polynomials(phi: f64) -> (f64, f64) {
     let z = phi * phi;
     let s = phi * (1.0 - z * (1.0 / 6.0 - z * (1.0 / 120.0 - z * (1.0 / 5040.0 - z * (1.0 / 362_880.0)))));
     let c = 1.0
@@ -366,14 +378,8 @@ pub fn rotate_back_lanes<const N: usize>(x: &[Dq<f64>; N], phi: &[f64; N]) -> [D
     let mut out = [Dq::new(0.0, 0.0); N];
     let mut any_large = false;
     for i in 0..N {
-        let p = phi[i];
-        any_large |= p.abs() > SMALL_ANGLE_MAX_RAD;
-        let z = p * p;
-        let s = p * (1.0 - z * (1.0 / 6.0 - z * (1.0 / 120.0 - z * (1.0 / 5040.0 - z * (1.0 / 362_880.0)))));
-        let c = 1.0
-            - z * (0.5
-                - z * (1.0 / 24.0 - z * (1.0 / 720.0 - z * (1.0 / 40_320.0 - z * (1.0 / 3_628_800.0)))));
-        out[i] = Dq::new(x[i].d * c + x[i].q * s, -x[i].d * s + x[i].q * c);
+        any_large |= phi[i].abs() > SMALL_ANGLE_MAX_RAD;
+        out[i] = rotate_by(x[i], small_angle_polynomials(phi[i]));
     }
     if any_large {
         for i in 0..N {

@@ -599,6 +599,7 @@ impl Test1Sim {
     fn integrate<M: Magnetics>(&mut self, m: &Machine<M>, p: Period) {
         let Period { k, s_now, v, duties, sc, load, v_dc } = p;
         let n_sub = self.cfg.integrator.substeps(self.cfg.control.n_sub) as u64;
+        let method = self.cfg.integrator.method_in_force().rk();
         if let Some(params) = self.dc.as_ref().map(|d| d.params) {
             // DC link: machine and capacitor as one RK4 state, every stage with its own sin/cos
             // (either scheme); the trace keeps the voltage S·v_dc(t_k) the controller knows.
@@ -639,7 +640,6 @@ impl Test1Sim {
             let v0 = m.period_voltage(v, sc);
             let theta0 = self.x.theta_mech;
             let mut local = MachineState { theta_mech: 0.0, ..self.x };
-            let method = self.cfg.integrator.method_in_force().rk();
             for j in 0..n_sub {
                 local = m.substep_rotating_with(&local, v0, load, self.h, method);
                 self.x = MachineState { theta_mech: theta0 + local.theta_mech, ..local };
@@ -653,7 +653,6 @@ impl Test1Sim {
             match duties {
                 None => self.x = rk4_step(&self.x, t0, self.h, |_, s| m.derivative(s, v, load)),
                 Some(d) => {
-                    let method = self.cfg.integrator.method_in_force().rk();
                     self.x =
                         pwm_substep(m, &self.x, d, v_dc, j as f64 * self.h, self.h, self.ts, load, method)
                 }

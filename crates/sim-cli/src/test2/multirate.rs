@@ -56,8 +56,10 @@ impl OdeState for Local {
 /// The four machines' [`Local`] states side by side (lane i = machine i) for
 /// [`motors_period`]: one RK4 stage of all four is one pass of independent arithmetic, which
 /// the processor overlaps, where four machines stepped one after the other are four long
-/// dependency chains in turn. Every lane does the operations of [`Local`] in the
-/// same order, so each machine's bits are those of its own step.
+/// dependency chains in turn. Every lane does the operations of [`Local`] in the same order
+/// (the derivative is [`local_derivative`] itself), so each machine's bits are those of its own
+/// step. (`[Local; 4]`, also an ODE state, gives the same bits but ≈ 10 % more instructions on
+/// the simulation thread: the field-by-field lanes are what LLVM vectorises.)
 #[derive(Clone, Copy, Default)]
 struct Local4 {
     psi_d: [f64; 4],
@@ -66,6 +68,28 @@ struct Local4 {
     elec: [f64; 4],
     copper: [f64; 4],
     torque_int: [f64; 4],
+}
+
+impl Local4 {
+    /// Machine `i`'s state.
+    #[inline(always)]
+    fn get(&self, i: usize) -> Local {
+        Local {
+            psi: Dq::new(self.psi_d[i], self.psi_q[i]),
+            dtheta: self.dtheta[i],
+            elec: self.elec[i],
+            copper: self.copper[i],
+            torque_int: self.torque_int[i],
+        }
+    }
+
+    /// Sets machine `i`'s state.
+    #[inline(always)]
+    fn set(&mut self, i: usize, l: &Local) {
+        (self.psi_d[i], self.psi_q[i]) = (l.psi.d, l.psi.q);
+        (self.dtheta[i], self.elec[i], self.copper[i], self.torque_int[i]) =
+            (l.dtheta, l.elec, l.copper, l.torque_int);
+    }
 }
 
 impl OdeState for Local4 {
@@ -147,33 +171,24 @@ pub(super) fn motors_period(
     h: f64,
 ) {
     let v0: [Dq<f64>; 4] = core::array::from_fn(|i| m.period_voltage(v_side[i / 2], sc[i]));
-    let mut l = Local4 {
-        psi_d: core::array::from_fn(|i| motors[i].psi.d),
-        psi_q: core::array::from_fn(|i| motors[i].psi.q),
-        ..Local4::default()
-    };
+    let mut l = Local4::default();
+    for (i, x) in motors.iter().enumerate() {
+        l.set(i, &Local { psi: x.psi, ..Local::default() });
+    }
     let pp = m.motor.p();
     for j in 0..n_sub {
         let f = |t: f64, s: &Local4| local_derivative4(m, p, w, tau0 + t, s, &v0, pp);
         l = pmsm::rk4_step(&l, j as f64 * h, h, f);
     }
     for (i, x) in motors.iter_mut().enumerate() {
-        let li = Local {
-            psi: Dq::new(l.psi_d[i], l.psi_q[i]),
-            dtheta: l.dtheta[i],
-            elec: l.elec[i],
-            copper: l.copper[i],
-            torque_int: l.torque_int[i],
-        };
-        close_machine(x, w, i, &li);
+        close_machine(x, w, i, &l.get(i));
     }
     w.periods += 1;
 }
 
 /// [`local_derivative`] of the four machines at once (lane i = machine i at `tau` [s] after the
 /// window start, its rotor-frame voltage `v0[i]` of the sample angle rotated back by p·δθ_m,i),
-/// each lane bit for bit the scalar one.
-#[allow(clippy::needless_range_loop)] // lane i of every array is machine i
+/// each lane the scalar one itself.
 #[inline(always)]
 fn local_derivative4(
     m: &Machine,
@@ -187,17 +202,8 @@ fn local_derivative4(
     let phi: [f64; 4] = core::array::from_fn(|i| pp * s.dtheta[i]);
     let v = pmsm::rotate_back_lanes(v0, &phi);
     let mut d = Local4::default();
-    for i in 0..4 {
-        let speed_mech = p.motor_speed_mech(w.start.wheel_speed[i] + w.accel[i] * tau);
-        let psi = Dq::new(s.psi_d[i], s.psi_q[i]);
-        let cur = m.current_dq(psi);
-        let dpsi = m.flux_derivative(psi, v[i], pp * speed_mech);
-        d.psi_d[i] = dpsi.d;
-        d.psi_q[i] = dpsi.q;
-        d.dtheta[i] = speed_mech;
-        d.elec[i] = m.dc_link_power_w(v[i], cur);
-        d.copper[i] = m.copper_loss_w(cur);
-        d.torque_int[i] = m.torque(psi);
+    for (i, v) in v.into_iter().enumerate() {
+        d.set(i, &local_derivative(m, p, w, i, tau, &s.get(i), v).0);
     }
     d
 }
