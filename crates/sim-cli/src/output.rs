@@ -58,7 +58,7 @@ fn csv_rows(f: &mut dyn Write, trace: &Trace) -> std::io::Result<()> {
     f.write_all(&encode::csv_header(trace.signals()))?;
     // Rows are gathered into blocks of about 64 KiB and written at once.
     let mut block = Vec::with_capacity(1 << 17);
-    for_kept_rows(trace, |_, row| -> std::io::Result<()> {
+    trace.for_each_kept_row(|_, row| -> std::io::Result<()> {
         encode::csv_line(&mut block, row);
         if block.len() >= 1 << 16 {
             f.write_all(&block)?;
@@ -107,22 +107,6 @@ fn two_cores() -> bool {
     std::thread::available_parallelism().is_ok_and(|n| n.get() > 1)
 }
 
-/// Calls `f` with every kept row of `trace` in order (one buffer, refilled).
-fn for_kept_rows<E>(
-    trace: &Trace,
-    mut f: impl FnMut(u64, &[f64]) -> core::result::Result<(), E>,
-) -> core::result::Result<(), E> {
-    let cols = trace.columns();
-    let mut row = vec![0.0; cols.len()];
-    for (r, &t) in trace.log_time_ns().iter().enumerate() {
-        for (x, c) in row.iter_mut().zip(cols) {
-            *x = c[r];
-        }
-        f(t, &row)?;
-    }
-    Ok(())
-}
-
 /// Encodes and writes the MCAP of `run` into a file of a transaction; a writer error that is not
 /// an I/O error is [`EngineError::Mcap`] naming the file.
 fn mcap_into(f: OpenFile, run: &RunOutput, schema_prefix: &str) -> Result<()> {
@@ -147,7 +131,7 @@ fn mcap_into(f: OpenFile, run: &RunOutput, schema_prefix: &str) -> Result<()> {
 fn mcap_rows<W: Write + Seek>(w: W, run: &RunOutput, schema_prefix: &str) -> mcap::McapResult<()> {
     let trace = &run.trace;
     let mut m = encode::McapWriter::new(w, trace.signals(), schema_prefix)?;
-    for_kept_rows(trace, |t, row| m.row(t, row))?;
+    trace.for_each_kept_row(|t, row| m.row(t, row))?;
     m.finish(run.metadata())?;
     Ok(())
 }

@@ -457,13 +457,29 @@ impl Trace {
         if tx.send(Msg::Outputs(Box::new(enc))).is_err() {
             return;
         }
-        let cols = self.columns.len();
-        let mut values = Vec::with_capacity(STREAM_BLOCK_ROWS.max(self.len()) * cols);
-        for r in 0..self.len() {
-            values.extend(self.columns.iter().map(|c| c[r]));
-        }
+        let mut values = Vec::with_capacity(STREAM_BLOCK_ROWS.max(self.len()) * self.columns.len());
+        let Ok(()) = self.for_each_kept_row(|_, row| {
+            values.extend_from_slice(row);
+            Ok::<(), core::convert::Infallible>(())
+        });
         self.stream = Some((values, self.log_time_ns.clone()));
         self.ship_rows();
+    }
+
+    /// Calls `f` with the time [ns] and the values of every kept row, in order (one buffer,
+    /// refilled); stops at the first error.
+    pub(crate) fn for_each_kept_row<E>(
+        &self,
+        mut f: impl FnMut(u64, &[f64]) -> Result<(), E>,
+    ) -> Result<(), E> {
+        let mut row = vec![0.0; self.columns.len()];
+        for (r, &t) in self.log_time_ns.iter().enumerate() {
+            for (x, c) in row.iter_mut().zip(&self.columns) {
+                *x = c[r];
+            }
+            f(t, &row)?;
+        }
+        Ok(())
     }
 
     /// Whether the output files are being encoded while the run goes on (a CLI run,
@@ -629,11 +645,11 @@ mod tests {
         let mut mcap =
             crate::encode::McapWriter::new(std::io::Cursor::new(Vec::new()), &signals, "evtraction.x.")
                 .unwrap();
-        for r in 0..t.len() {
-            let row: Vec<f64> = t.columns().iter().map(|c| c[r]).collect();
-            csv.row(&row);
-            mcap.row(t.log_time_ns()[r], &row).unwrap();
-        }
+        t.for_each_kept_row(|time, row| {
+            csv.row(row);
+            mcap.row(time, row)
+        })
+        .unwrap();
         assert!(enc.csv == csv.into_bytes(), "csv");
         assert!(enc.mcap.unwrap() == mcap.finish(meta).unwrap().into_inner(), "mcap");
         // Dropped while streaming, nothing taken: the worker stops (the test would hang otherwise).
